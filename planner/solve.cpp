@@ -1,5 +1,8 @@
 #include "planner/solve.h"
 
+#include <algorithm>
+#include <ctime>
+
 #include "planner/pddl/parser.h"
 
 namespace restock::planner {
@@ -7,12 +10,17 @@ namespace restock::planner {
 std::optional<Solution> solve(const pddl::Domain& domain, const pddl::Problem& problem, const SearchOptions& options,
                               reasoner::Diagnostics& diag) {
   Solution s;
+  std::clock_t started = std::clock();
   auto task = ground(domain, problem, diag, &s.grounding);
   if (!task) return std::nullopt;
+  // The time limit covers grounding too.
+  SearchOptions search_options = options;
+  double grounding_s = static_cast<double>(std::clock() - started) / CLOCKS_PER_SEC;
+  search_options.time_limit_s = std::max(options.time_limit_s - grounding_s, 0.0);
   s.atoms = task->atom_names.size();
   s.fluents = task->fluent_names.size();
   s.unreachable_goals = task->unreachable_goals;
-  auto result = search(*task, options);
+  auto result = search(*task, search_options);
   s.outcome = result.outcome;
   s.search = result.stats;
   if (result.outcome == SearchOutcome::Solved) {

@@ -150,7 +150,7 @@ Runner add_plan_command(CLI::App& app) {
   cmd->add_option("--domain", o->style, "With --query: clean or popf-style (the report's domain)")
       ->capture_default_str();
   cmd->add_option("--write-problem", o->write_problem, "With --query: keep the generated problem in this file");
-  cmd->add_option("--time-limit", o->time_limit, "Seconds for the whole search, improvement included")
+  cmd->add_option("--time-limit", o->time_limit, "Seconds of CPU for grounding and search, improvement included")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_option("--out", o->out, "Also write the plan to this file");

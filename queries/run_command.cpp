@@ -221,7 +221,7 @@ Runner add_run_command(CLI::App& app) {
   cmd->add_option("--store", o->store, "Store folder (holding store.yaml); default: the shipped default store");
   cmd->add_option("--out", o->out, "Run folder (default: runs/<timestamp>)");
   cmd->add_option("--domain", o->style, "clean or popf-style (the report's domain)")->capture_default_str();
-  cmd->add_option("--time-limit", o->time_limit, "Seconds for planning")
+  cmd->add_option("--time-limit", o->time_limit, "Seconds of CPU for planning")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   return [cmd, o]() -> int {

@@ -3,11 +3,13 @@
 #include "planner/formula.h"
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 
 namespace restock::planner {
 
-RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task) : task_(task) {
+RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilon)
+    : task_(task), epsilon_(epsilon), tick_scale_(16.0 / epsilon) {
   atoms_ = task.atom_names.size();
   const std::size_t n = task.actions.size();
   facts_ = atoms_ + 2 * n;
@@ -83,121 +85,268 @@ RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task) : task_(task)
     for (auto f : units_[u].pre) units_needing_[f].push_back(u);
   // Goal alternatives: DNF over positive atoms.
   for (auto alt : relaxed_alternatives(task.goal)) goal_alternatives_.emplace_back(alt.begin(), alt.end());
+  static_duration_.assign(n, 0.0);
+  for (std::size_t a = 0; a < n; ++a) {
+    double lo = 0;
+    for (const auto& [op, term] : task.actions[a].duration) {
+      if (op != pddl::CompareOp::Eq && op != pddl::CompareOp::Ge && op != pddl::CompareOp::Gt) continue;
+      if (term.kind != NumTerm::Kind::Const) {
+        lo = std::nan("");
+        break;
+      }
+      lo = std::max(lo, term.value);
+    }
+    static_duration_[a] = std::isnan(lo) ? lo : std::max(lo, epsilon);
+  }
+  duration_ = static_duration_;
+  for (auto& d : duration_)
+    if (std::isnan(d)) d = epsilon;
+  // Locks: facts an action's start deletes and its end adds back, unconditionally.
+  locks_.assign(n, {});
+  for (std::size_t a = 0; a < n; ++a) {
+    const GroundAction& act = task.actions[a];
+    if (!act.durative) continue;
+    for (const auto& gs : act.start.effects) {
+      if (gs.condition.kind != Formula::Kind::True) continue;
+      for (auto d : gs.del)
+        for (const auto& ge : act.end.effects)
+          if (ge.condition.kind == Formula::Kind::True && std::find(ge.add.begin(), ge.add.end(), d) != ge.add.end())
+            locks_[a].push_back(d);
+      has_locks_ = has_locks_ || !locks_[a].empty();
+    }
+  }
+  // Facts with a choice of achievers, some of them holding locks.
+  units_adding_.assign(facts_, {});
+  for (std::uint32_t u = 0; u < units_.size(); ++u)
+    for (auto f : units_[u].add) units_adding_[f].push_back(u);
+  balanced_.assign(facts_, false);
+  for (std::size_t f = 0; f < facts_; ++f) {
+    if (units_adding_[f].size() < 2) continue;
+    for (auto u : units_adding_[f])
+      if (units_[u].snap < 2 * n && !locks_[units_[u].snap / 2].empty()) balanced_[f] = true;
+  }
+  running_remaining_.assign(n, std::nan(""));
 }
 
-void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::vector<std::uint32_t>& open_actions,
-                                   std::size_t next_til) {
-  level_.assign(facts_, -1);
-  achiever_.assign(facts_, -1);
-  unit_level_.assign(units_.size(), -1);
-  missing_.assign(units_.size(), 0);
-  std::vector<std::uint32_t> frontier;
-  for (std::size_t f = 0; f < atoms_; ++f)
-    if (atoms[f]) {
-      level_[f] = 0;
-      frontier.push_back(static_cast<std::uint32_t>(f));
-    }
-  for (auto a : open_actions) {
-    level_[atoms_ + a] = 0;
-    frontier.push_back(static_cast<std::uint32_t>(atoms_ + a));
+void RelaxedPlanHeuristic::RadixQueue::push(std::uint64_t key, std::uint32_t value) {
+  // Keys never go below the last one taken (times only grow in the exploration).
+  key = std::max(key, last_);
+  buckets_[bucket(key)].emplace_back(key, value);
+  ++size_;
+}
+
+std::uint32_t RelaxedPlanHeuristic::RadixQueue::pop() {
+  if (buckets_[0].empty()) {
+    std::size_t i = 1;
+    while (buckets_[i].empty()) ++i;
+    std::uint64_t least = buckets_[i][0].first;
+    for (const auto& e : buckets_[i]) least = std::min(least, e.first);
+    last_ = least;
+    for (const auto& e : buckets_[i]) buckets_[bucket(e.first)].push_back(e);
+    buckets_[i].clear();
   }
-  std::vector<std::uint32_t> ready;
+  std::uint32_t value = buckets_[0].back().second;
+  buckets_[0].pop_back();
+  --size_;
+  return value;
+}
+
+void RelaxedPlanHeuristic::RadixQueue::clear() {
+  for (auto& b : buckets_) b.clear();
+  last_ = 0;
+  size_ = 0;
+}
+
+std::size_t RelaxedPlanHeuristic::RadixQueue::bucket(std::uint64_t key) const {
+  return key == last_ ? 0 : 64 - static_cast<std::size_t>(__builtin_clzll(key ^ last_));
+}
+
+std::uint64_t RelaxedPlanHeuristic::tick(double t) const {
+  // Times in sixteenths of epsilon: finer than any two happenings the search tells apart.
+  return static_cast<std::uint64_t>(std::llround(t * tick_scale_));
+}
+
+double RelaxedPlanHeuristic::unit_time(std::uint32_t u, const std::vector<double>& fluents) {
+  const Unit& unit = units_[u];
+  const std::size_t n = task_.actions.size();
+  double latest = 0;
+  for (auto f : unit.pre) latest = std::max(latest, time_[f]);
+  if (unit.snap == kAxiomSnap) return latest;
+  if (!temporal_) return latest + epsilon_;  // layers: every snap one step
+  if (unit.snap >= 2 * n) return std::max(epsilon_, task_.tils[unit.snap - 2 * n].time - now_);
+  std::uint32_t a = unit.snap / 2;
+  if (!task_.actions[a].durative || unit.snap % 2 == 0) return latest + epsilon_;
+  // An end: its duration after the start, or what remains of it when the action is running.
+  std::uint32_t started = static_cast<std::uint32_t>(atoms_ + a);
+  double others = 0;
+  for (auto f : unit.pre)
+    if (f != started) others = std::max(others, time_[f]);
+  double end;
+  if (!std::isnan(running_remaining_[a])) {
+    end = running_remaining_[a];
+  } else {
+    double d = static_duration_[a];
+    if (std::isnan(d)) {
+      // A duration that depends on the state: its value now (a guess for the relaxation).
+      d = 0;
+      std::vector<bool> none;
+      StateView view{none, fluents};
+      for (const auto& [op, term] : task_.actions[a].duration) {
+        if (op != pddl::CompareOp::Eq && op != pddl::CompareOp::Ge && op != pddl::CompareOp::Gt) continue;
+        double v = planner::evaluate(term, view);
+        if (!std::isnan(v)) d = std::max(d, v);
+      }
+      d = std::max(d, epsilon_);
+    }
+    duration_[a] = d;
+    end = time_[started] + d;
+  }
+  return std::max(end, others + epsilon_);
+}
+
+void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::vector<double>& fluents,
+                                   const std::vector<RunningAction>& open, std::size_t next_til, double now) {
+  const double inf = std::numeric_limits<double>::infinity();
+  now_ = now;
+  time_.assign(facts_, inf);
+  achiever_.assign(facts_, -1);
+  missing_.assign(units_.size(), 0);
+  unit_time_.assign(units_.size(), inf);
+  for (const auto& r : open) running_remaining_[r.action] = std::max(r.remaining, epsilon_);
+  queue_.clear();
+  done_.assign(facts_, false);
+  auto push = [&](double t, std::uint32_t f) { queue_.push(tick(t), f); };
+  auto reach = [&](std::uint32_t u) {
+    double t = unit_time(u, fluents);
+    unit_time_[u] = t;
+    for (auto f : units_[u].add)
+      if (t < time_[f]) {
+        time_[f] = t;
+        achiever_[f] = static_cast<int>(u);
+        push(t, f);
+      }
+  };
+  const std::size_t n = task_.actions.size();
+  // Facts of the state (time 0) first: everything they lead to comes at least epsilon later.
+  std::vector<std::uint32_t>& now_facts = scratch_;
+  now_facts.clear();
+  for (std::size_t f = 0; f < atoms_; ++f)
+    if (atoms[f]) now_facts.push_back(static_cast<std::uint32_t>(f));
+  for (const auto& r : open) now_facts.push_back(static_cast<std::uint32_t>(atoms_ + r.action));
+  for (auto f : now_facts) time_[f] = 0;
   for (std::uint32_t u = 0; u < units_.size(); ++u) {
     const Unit& unit = units_[u];
     // Timed literals already applied are not available again.
-    if (unit.snap >= 2 * task_.actions.size() && unit.snap - 2 * task_.actions.size() < next_til) {
+    if (unit.snap != kAxiomSnap && unit.snap >= 2 * n && unit.snap - 2 * n < next_til)
       missing_[u] = 1u << 30;
-      continue;
-    }
-    missing_[u] = static_cast<std::uint32_t>(unit.pre.size());
-    for (auto f : unit.pre)
-      if (level_[f] == 0) --missing_[u];
-    if (missing_[u] == 0) ready.push_back(u);
+    else
+      missing_[u] = static_cast<std::uint32_t>(unit.pre.size());
   }
-  int level = 0;
-  while (!ready.empty()) {
-    std::vector<std::uint32_t> next_facts;
-    for (auto u : ready) {
-      unit_level_[u] = level;
-      for (auto f : units_[u].add)
-        if (level_[f] < 0) {
-          level_[f] = level + 1;
-          achiever_[f] = static_cast<int>(u);
-          next_facts.push_back(f);
-        }
-    }
-    ready.clear();
-    for (auto f : next_facts)
-      for (auto u : units_needing_[f])
-        if (--missing_[u] == 0) ready.push_back(u);
-    ++level;
+  for (std::uint32_t u = 0; u < units_.size(); ++u)
+    if (missing_[u] == 0) reach(u);
+  for (auto f : now_facts)
+    for (auto u : units_needing_[f])
+      if (--missing_[u] == 0) reach(u);
+  while (!queue_.empty()) {
+    std::uint32_t f = queue_.pop();
+    if (done_[f]) continue;  // reached again, earlier: already processed
+    done_[f] = true;
+    for (auto u : units_needing_[f])
+      if (--missing_[u] == 0) reach(u);
   }
+  for (const auto& r : open) running_remaining_[r.action] = std::nan("");
 }
 
-int RelaxedPlanHeuristic::evaluate(const std::vector<bool>& atoms, const std::vector<std::uint32_t>& open_actions,
-                                   std::size_t next_til, std::vector<std::uint32_t>* helpful) {
-  explore(atoms, open_actions, next_til);
-  // The cheapest goal alternative, plus the end of every running action.
-  int best = -1, best_cost = kDeadEnd;
-  for (std::size_t g = 0; g < goal_alternatives_.size(); ++g) {
-    int cost = 0;
-    for (auto f : goal_alternatives_[g]) {
-      if (level_[f] < 0) {
-        cost = kDeadEnd;
-        break;
-      }
-      cost = std::max(cost, level_[f]);
+int RelaxedPlanHeuristic::choose_achiever(std::uint32_t f) const {
+  int best = achiever_[f];
+  if (!temporal_ || !balanced_[f]) return best;
+  auto delay = [&](std::uint32_t u) {
+    std::uint32_t snap = units_[u].snap;
+    double d = 0;
+    if (snap < 2 * task_.actions.size())
+      for (auto lock : locks_[snap / 2]) d = std::max(d, load_[lock]);
+    return unit_time_[u] + d;
+  };
+  double best_time = delay(static_cast<std::uint32_t>(best));
+  for (auto u : units_adding_[f]) {
+    if (unit_time_[u] == std::numeric_limits<double>::infinity()) continue;
+    double t = delay(u);
+    if (t < best_time) {
+      best_time = t;
+      best = static_cast<int>(u);
     }
-    if (cost < best_cost) {
-      best_cost = cost;
+  }
+  return best;
+}
+
+int RelaxedPlanHeuristic::evaluate(const std::vector<bool>& atoms, const std::vector<double>& fluents,
+                                   const std::vector<RunningAction>& open, std::size_t next_til, double now,
+                                   std::vector<std::uint32_t>* helpful) {
+  const double inf = std::numeric_limits<double>::infinity();
+  explore(atoms, fluents, open, next_til, now);
+  // The goal alternative reached earliest, plus the end of every running action.
+  int best = -1;
+  double best_time = inf;
+  for (std::size_t g = 0; g < goal_alternatives_.size(); ++g) {
+    double t = 0;
+    for (auto f : goal_alternatives_[g]) t = std::max(t, time_[f]);
+    if (t < best_time) {
+      best_time = t;
       best = static_cast<int>(g);
     }
   }
   if (best < 0) return kDeadEnd;
   std::vector<std::uint32_t> goals = goal_alternatives_[best];
-  for (auto a : open_actions) {
-    std::uint32_t f = static_cast<std::uint32_t>(atoms_ + task_.actions.size() + a);
-    if (level_[f] < 0) return kDeadEnd;
+  for (const auto& r : open) {
+    std::uint32_t f = static_cast<std::uint32_t>(atoms_ + task_.actions.size() + r.action);
+    if (time_[f] == inf) return kDeadEnd;
+    best_time = std::max(best_time, time_[f]);
     goals.push_back(f);
   }
-  // Extract a relaxed plan backwards, layer by layer.
-  std::vector<bool> marked(facts_, false), used(units_.size(), false);
-  std::vector<std::vector<std::uint32_t>> by_level;
+  estimate_ = best_time;
+  // Extract a relaxed plan backwards, latest facts first. A fact takes its earliest achiever, except
+  // that the work already given to an action's locks (facts its start deletes and its end adds
+  // back, like an agent being free) delays it: with several agents, the plan spreads the work over
+  // them instead of giving everything to whichever is a moment earlier.
+  marked_.assign(facts_, false);
+  used_.assign(units_.size(), false);
+  load_.assign(atoms_, 0.0);
+  loaded_.assign(task_.actions.size(), false);
+  for (const auto& r : open) {
+    loaded_[r.action] = true;  // a running action holds its locks for what remains of it
+    for (auto lock : locks_[r.action]) load_[lock] += std::max(r.remaining, epsilon_);
+  }
+  heap_.clear();
   auto mark = [&](std::uint32_t f) {
-    if (marked[f] || level_[f] <= 0) return;
-    marked[f] = true;
-    if (by_level.size() <= static_cast<std::size_t>(level_[f])) by_level.resize(level_[f] + 1);
-    by_level[level_[f]].push_back(f);
+    if (marked_[f] || achiever_[f] < 0) return;
+    marked_[f] = true;
+    heap_.emplace_back(time_[f], f);
+    std::push_heap(heap_.begin(), heap_.end());
   };
   for (auto f : goals) mark(f);
-  std::vector<bool> snap_counted;
   int count = 0;
-  for (int l = static_cast<int>(by_level.size()) - 1; l > 0; --l) {
-    for (std::size_t i = 0; i < by_level[l].size(); ++i) {
-      std::uint32_t f = by_level[l][i];
-      int u = achiever_[f];
-      if (u < 0 || used[u]) continue;
-      used[u] = true;
-      if (units_[u].snap != kAxiomSnap) ++count;
-      for (auto p : units_[u].pre) mark(p);
-      if (helpful && unit_level_[u] == 0) helpful->push_back(units_[u].snap);
+  while (!heap_.empty()) {
+    std::pop_heap(heap_.begin(), heap_.end());
+    std::uint32_t f = heap_.back().second;
+    heap_.pop_back();
+    int u = choose_achiever(f);
+    if (used_[u]) continue;
+    used_[u] = true;
+    const Unit& unit = units_[u];
+    if (unit.snap != kAxiomSnap) ++count;
+    if (unit.snap < 2 * task_.actions.size() && !loaded_[unit.snap / 2]) {
+      loaded_[unit.snap / 2] = true;
+      for (auto lock : locks_[unit.snap / 2]) load_[lock] += duration_[unit.snap / 2];
     }
+    bool applicable_now = true;
+    for (auto p : unit.pre) {
+      if (achiever_[p] >= 0) applicable_now = false;
+      mark(p);
+    }
+    if (helpful && applicable_now && unit.snap != kAxiomSnap) helpful->push_back(unit.snap);
   }
+  for (double l : load_) estimate_ = std::max(estimate_, l);
   return count;
-}
-
-std::vector<AtomId> RelaxedPlanHeuristic::unreachable_goals(const std::vector<bool>& atoms) {
-  explore(atoms, {}, 0);
-  std::vector<AtomId> best;
-  bool first = true;
-  for (const auto& alt : goal_alternatives_) {
-    std::vector<AtomId> missing;
-    for (auto f : alt)
-      if (level_[f] < 0) missing.push_back(f);
-    if (first || missing.size() < best.size()) best = missing;
-    first = false;
-  }
-  return best;
 }
 
 }  // namespace restock::planner

@@ -1,6 +1,12 @@
-// The relaxed planning graph heuristic over snap actions (the start and end of each durative
-// action), as CRIKEY and POPF use it: delete effects, negative and numeric conditions are
-// relaxed away; an end snap needs its start; actions already running need their end.
+// The temporal relaxed planning graph heuristic over snap actions (the start and end of each
+// durative action), as CRIKEY and POPF use it: delete effects, negative and numeric conditions are
+// relaxed away; an end snap needs its start and comes its duration later; actions already running
+// end when their remaining duration has passed; timed literals happen at their time.
+//
+// Facts are reached in order of their earliest time (a generalised Dijkstra over the snaps), and
+// the relaxed plan takes each fact's earliest achiever. The heuristic value is the number of snaps
+// in that plan; because achievers are chosen by time, a plan for a state where one agent is busy
+// hands the work to an idle one, which is what makes the helpful snaps useful with several agents.
 #pragma once
 
 #include <cstdint>
@@ -13,38 +19,88 @@ namespace restock::planner {
 
 class RelaxedPlanHeuristic {
  public:
-  explicit RelaxedPlanHeuristic(const GroundTask& task);
+  RelaxedPlanHeuristic(const GroundTask& task, double epsilon);
 
   static constexpr int kDeadEnd = std::numeric_limits<int>::max();
   static constexpr std::uint32_t kAxiomSnap = 0xffffffffu;  // units of derived predicates
 
+  struct RunningAction {
+    std::uint32_t action;
+    double remaining;  // time until its end may happen, from now
+  };
+
   /// The number of snaps in a relaxed plan from this state (kDeadEnd when the goal is relaxed
-  /// unreachable). `helpful` receives the snaps (2*action + 0 start / 1 end) of the relaxed plan
-  /// that are applicable now.
-  int evaluate(const std::vector<bool>& atoms, const std::vector<std::uint32_t>& open_actions, std::size_t next_til,
+  /// unreachable). `now` is the time of the state (for timed literals). `helpful` receives the
+  /// snaps (2*action + 0 start / 1 end) of the relaxed plan that are applicable now.
+  int evaluate(const std::vector<bool>& atoms, const std::vector<double>& fluents,
+               const std::vector<RunningAction>& open, std::size_t next_til, double now,
                std::vector<std::uint32_t>* helpful);
 
-  /// Goal atoms (of the cheapest goal alternative) that are unreachable even in the relaxation.
-  std::vector<AtomId> unreachable_goals(const std::vector<bool>& atoms);
+  /// The time the last evaluated state still needs, from now: the later of the relaxation's
+  /// earliest goal time and the busiest lock's work in the relaxed plan.
+  double remaining_time() const { return estimate_; }
+  /// Temporal (the default): facts by earliest time, work spread over locks. Otherwise layers as
+  /// in FF's planning graph (each snap one step, durations ignored), earliest achievers only.
+  void set_temporal(bool on) { temporal_ = on; }
+  /// Whether some action holds a lock (then remaining_time() sees agents' work).
+  bool has_locks() const { return has_locks_; }
 
  private:
   struct Unit {
-    std::uint32_t snap;              // 2*action + (0 start, 1 end); TILs: 2*actions + til
+    std::uint32_t snap;              // 2*action + (0 start, 1 end); TILs: 2*actions + til; axioms kAxiomSnap
     std::vector<std::uint32_t> pre;  // relaxed facts needed
     std::vector<std::uint32_t> add;  // relaxed facts added
   };
-  void explore(const std::vector<bool>& atoms, const std::vector<std::uint32_t>& open_actions, std::size_t next_til);
+  void explore(const std::vector<bool>& atoms, const std::vector<double>& fluents,
+               const std::vector<RunningAction>& open, std::size_t next_til, double now);
+  double unit_time(std::uint32_t u, const std::vector<double>& fluents);
+  int choose_achiever(std::uint32_t f) const;
 
   const GroundTask& task_;
+  double epsilon_;
+  double tick_scale_;
   std::size_t atoms_ = 0, facts_ = 0;  // facts = atoms + started(a) + ended(a)
   std::vector<Unit> units_;
   std::vector<std::vector<std::uint32_t>> units_needing_;  // fact -> units
   std::vector<std::vector<std::uint32_t>> goal_alternatives_;
+  std::vector<double> static_duration_;                   // per action: its shortest duration, NaN when state-dependent
+  std::vector<double> duration_;                          // per action: the shortest duration last seen
+  std::vector<std::vector<AtomId>> locks_;                // per action
+  std::vector<std::vector<std::uint32_t>> units_adding_;  // fact -> units
+  std::vector<bool> balanced_;                            // per fact: achievers to choose among by load
   // Exploration state.
-  std::vector<int> level_;     // per fact; -1 unreached
-  std::vector<int> achiever_;  // per fact: unit
-  std::vector<int> unit_level_;
+  std::vector<double> time_;   // per fact; +inf unreached
+  std::vector<int> achiever_;  // per fact: unit, -1 for facts of the state
   std::vector<std::uint32_t> missing_;
+  std::vector<double> running_remaining_;  // per action: remaining time when running, else NaN
+  // A monotone priority queue on integer keys (a radix heap): the facts to process, by time.
+  class RadixQueue {
+   public:
+    void push(std::uint64_t key, std::uint32_t value);
+    std::uint32_t pop();  // one with the least key
+    bool empty() const { return size_ == 0; }
+    void clear();
+
+   private:
+    std::size_t bucket(std::uint64_t key) const;
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> buckets_[65];
+    std::uint64_t last_ = 0;
+    std::size_t size_ = 0;
+  };
+  std::uint64_t tick(double t) const;
+
+  RadixQueue queue_;
+  std::vector<bool> done_;
+  std::vector<std::uint32_t> scratch_;
+  std::vector<double> unit_time_;                       // per unit; +inf unreached
+  std::vector<std::pair<double, std::uint32_t>> heap_;  // (time, fact), latest first
+  std::vector<double> load_;                            // per lock: work given to it in the relaxed plan
+  std::vector<bool> loaded_;                            // per action: its work is counted
+  std::vector<bool> marked_, used_;
+  double now_ = 0;
+  double estimate_ = 0;
+  bool has_locks_ = false;
+  bool temporal_ = true;
 };
 
 }  // namespace restock::planner

@@ -1,9 +1,9 @@
 #include "planner/search/search.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <deque>
 #include <memory>
 #include <queue>
@@ -17,7 +17,13 @@ namespace restock::planner {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
+// Time limits are on the process's CPU time, as planning competitions and benchmark scripts
+// count it (two planners sharing a core each get their own time).
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 /// One step of a partial plan: a snap with the ordering constraints it was given.
 struct StepRecord {
@@ -50,6 +56,8 @@ struct Node {
   std::shared_ptr<const StepRecord> last;
   std::vector<double> times;
   double makespan = 0;
+  double now = 0;       // the time of its latest step
+  double estimate = 0;  // when the plan through it might end: now + the heuristic's remaining time
   int h = 0;
   std::uint64_t hash = 0;
 };
@@ -74,7 +82,7 @@ std::uint64_t mix(std::uint64_t h, std::uint64_t v) {
 class Searcher {
  public:
   Searcher(const GroundTask& task, const SearchOptions& options)
-      : task_(task), options_(options), heuristic_(task), start_time_(Clock::now()) {
+      : task_(task), options_(options), heuristic_(task, options.epsilon), start_time_(cpu_seconds()) {
     for (const auto& til : task.tils) {
       Snap s;
       s.writes = {til.atom};
@@ -99,7 +107,7 @@ class Searcher {
     std::uint32_t id;
   };
 
-  double elapsed() const { return std::chrono::duration<double>(Clock::now() - start_time_).count(); }
+  double elapsed() const { return cpu_seconds() - start_time_; }
   // The next point of the epsilon grid at or after t.
   double on_grid(double t) const {
     double k = std::ceil(t / options_.epsilon - 1e-6);
@@ -131,7 +139,7 @@ class Searcher {
   const GroundTask& task_;
   SearchOptions options_;
   RelaxedPlanHeuristic heuristic_;
-  Clock::time_point start_time_;
+  double start_time_;
   std::vector<Snap> til_snaps_;  // the footprint of each timed literal
   double mean_snap_duration_ = 1;
   SearchStats stats_;
@@ -394,9 +402,13 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
 
 int Searcher::evaluate(Node& n, std::vector<std::uint32_t>* helpful) {
   ++stats_.evaluated;
-  std::vector<std::uint32_t> open;
-  for (const auto& r : n.open) open.push_back(r.action);
-  n.h = heuristic_.evaluate(n.atoms, open, n.next_til, helpful);
+  // The state's time is its latest step; a running action ends its duration after its start.
+  n.now = 0;
+  for (double t : n.times) n.now = std::max(n.now, t);
+  std::vector<RelaxedPlanHeuristic::RunningAction> open;
+  for (const auto& r : n.open) open.push_back({r.action, n.times[r.start_index] + r.duration - n.now});
+  n.h = heuristic_.evaluate(n.atoms, n.fluents, open, n.next_til, n.now, helpful);
+  n.estimate = n.now + heuristic_.remaining_time();
   return n.h;
 }
 
@@ -438,6 +450,14 @@ struct NodeHash {
 struct NodeEq {
   bool operator()(const Node* a, const Node* b) const { return same_state(*a, *b); }
 };
+
+// Among improving children: lower h; then the earliest estimated end (the heuristic's remaining
+// time sees how work spreads over agents); then the earliest makespan.
+bool better_step(const Node& a, const Node& b) {
+  if (a.h != b.h) return a.h < b.h;
+  if (a.estimate != b.estimate) return a.estimate < b.estimate;
+  return a.makespan < b.makespan;
+}
 
 std::optional<Node> Searcher::hill_climb() {
   Node current = initial();
@@ -488,7 +508,7 @@ std::optional<Node> Searcher::hill_climb() {
         if (h < current.h) {
           // Among the improving children of one node, take the one that ends earliest: with
           // several robots this hands work to the idle one.
-          if (!candidate || h < candidate->h || (h == candidate->h && stored->makespan < candidate->makespan)) {
+          if (!candidate || better_step(*stored, *candidate)) {
             candidate = std::move(stored);
             candidate_help = std::move(child_help);
           }
@@ -524,7 +544,8 @@ std::optional<Node> Searcher::best_first(double weight, double bound, bool greed
   std::unordered_map<std::uint64_t, std::vector<std::size_t>> best_at;  // hash -> nodes
   std::size_t order = 0;
   auto priority = [&](const Node& n) {
-    return greedy ? static_cast<double>(n.h) : n.makespan + weight * n.h * mean_snap_duration_;
+    if (greedy) return static_cast<double>(n.h);
+    return n.makespan + weight * n.h * mean_snap_duration_;
   };
   Node init = initial();
   if (evaluate(init, nullptr) == RelaxedPlanHeuristic::kDeadEnd) return std::nullopt;
@@ -580,9 +601,12 @@ SearchResult Searcher::run() {
   }
   if (options_.anytime) {
     // Improve makespan: weighted A* with decreasing weights, pruning what cannot beat the best.
-    // Each round may take a few times what the first plan took (at least half a second): when it finds
+    // Each round may take sixteen times what the first plan took (at least half a second): when it finds
     // nothing better in that time, the next weight is tried, and after the last one the search ends.
-    double patience = std::max(options_.patience_s, 4 * stats_.first_plan_s);
+    double patience = std::max(options_.patience_s, 16 * stats_.first_plan_s);
+    // The makespan term steers this search; the heuristic's plan length in layers, durations
+    // aside, is what it weighs against it (measured better here than the temporal relaxation).
+    heuristic_.set_temporal(false);
     for (double w : {3.0, 1.5, 1.0}) {
       if (timed_out_) break;
       while (!timed_out_) {

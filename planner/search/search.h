@@ -17,10 +17,10 @@
 namespace restock::planner {
 
 struct SearchOptions {
-  double time_limit_s = 10.0;  // overall, including the improvement phase
+  double time_limit_s = 10.0;  // seconds of CPU, including the improvement phase
   double epsilon = 0.001;
   bool anytime = true;      // keep improving makespan after the first plan
-  double patience_s = 0.5;  // an improvement round gives up after max(this, 4 x first-plan time)
+  double patience_s = 0.5;  // an improvement round gives up after max(this, 16 x first-plan time)
   std::function<void(const std::string&)> progress;  // progress lines (stderr), may be empty
 };
 

@@ -798,49 +798,70 @@ TEST(SearchRestock, PopfStyleDomainPlanHasOneChainPerProduct) {
   }
 }
 
-TEST(SearchRestock, TwoRobotsFirstPlanThenImprovementOverlaps) {
+TEST(SearchRestock, TwoRobotsFirstPlanSpreadsTheWorkAndOverlaps) {
   Problem t = load_files("restock.pddl", "restock-problem-2robots.pddl");
   ASSERT_TRUE(t.ok);
-  // The first plan hands everything to one robot.
+  // The relaxed plan weighs each robot's load: the first plan already gives each robot two chains.
   SearchResult first = search(t.task, first_plan());
   ASSERT_TRUE(ValidPlan(t, first));
   ExpectOneChainPerProduct(first.plan, {"place"});
-  // Improvement: both robots work side by side.
-  SearchResult best = search(t.task, improving());
-  ASSERT_TRUE(ValidPlan(t, best));
-  ExpectOneChainPerProduct(best.plan, {"place"});
-  EXPECT_LT(best.makespan, 61) << format_plan(best.plan);
-  EXPECT_LE(best.makespan, first.makespan);
-  EXPECT_GE(best.stats.plans_found, 1u);
-  std::set<std::string> robots;
-  for (const auto& s : best.plan.steps) robots.insert(s.args.at(0));
-  EXPECT_EQ(robots, (std::set<std::string>{"robot1", "robot2"}));
+  std::map<std::string, int> chains;
+  for (const auto& s : first.plan.steps)
+    if (s.action == "place") ++chains[s.args.at(0)];
+  EXPECT_EQ(chains, (std::map<std::string, int>{{"robot1", 2}, {"robot2", 2}})) << format_plan(first.plan);
+  // The parallel makespan: each robot does two chains, 2 x 30 and 7 epsilons.
+  EXPECT_NEAR(first.makespan, 60.007, 1e-9) << format_plan(first.plan);
   // Some step of robot1 overlaps some step of robot2.
   bool overlap = false;
-  for (const auto& a : best.plan.steps)
-    for (const auto& b : best.plan.steps)
+  for (const auto& a : first.plan.steps)
+    for (const auto& b : first.plan.steps)
       if (a.args[0] == "robot1" && b.args[0] == "robot2" && a.time < b.time + b.duration &&
           b.time < a.time + a.duration)
         overlap = true;
-  EXPECT_TRUE(overlap) << format_plan(best.plan);
-  int simultaneous = ExpectEpsilonSeparated(t.task, best.plan, 0.001);
+  EXPECT_TRUE(overlap) << format_plan(first.plan);
+  int simultaneous = ExpectEpsilonSeparated(t.task, first.plan, 0.001);
   EXPECT_GT(simultaneous, 0);
+  // Improvement keeps it: nothing shorter exists.
+  SearchResult best = search(t.task, improving());
+  ASSERT_TRUE(ValidPlan(t, best));
+  EXPECT_NEAR(best.makespan, 60.007, 1e-9) << format_plan(best.plan);
 }
 
-TEST(SearchRestock, AnytimeImprovesTheOneRobotFirstPlan) {
-  Problem t = load_files("restock.pddl", "restock-problem-2robots.pddl");
+// A store of the clean domain with `products` products on the stock table (cycling through the
+// other three tables) and two robots.
+std::string two_robot_store(int products) {
+  const char* tables[] = {"shelf_table", "bin_table", "refrigerator_table"};
+  std::string objects, init, goal;
+  for (int i = 0; i < products; ++i) {
+    std::string p = "p" + std::to_string(i);
+    objects += " " + p;
+    init += " (on " + p + " stock_table) (store-in " + p + " " + tables[i % 3] + ")";
+    goal += " (on " + p + " " + tables[i % 3] + ")";
+  }
+  return "(define (problem store) (:domain restock)\n"
+         "  (:objects robot1 robot2 - robot wp0 wp1 wp2 wp3 wp4 - waypoint\n"
+         "            stock_table refrigerator_table bin_table shelf_table - table" +
+         objects +
+         " - product)\n"
+         "  (:init (robot-at robot1 wp0) (robot-at robot2 wp0) (table-at stock_table wp1)\n"
+         "         (table-at refrigerator_table wp2) (table-at bin_table wp3) (table-at shelf_table wp4)" +
+         init + ")\n  (:goal (and" + goal + ")))\n";
+}
+
+TEST(SearchRestock, AnytimeShortensTheFirstPlan) {
+  Problem t = load(read_text(domains_dir() + "restock.pddl"), two_robot_store(16));
   ASSERT_TRUE(t.ok);
   SearchResult first = search(t.task, first_plan());
   ASSERT_TRUE(ValidPlan(t, first));
-  std::set<std::string> robots;
-  for (const auto& s : first.plan.steps) robots.insert(s.args.at(0));
-  EXPECT_EQ(robots.size(), 1u) << format_plan(first.plan);
-  EXPECT_NEAR(first.makespan, 120.015, 1e-9);
-  SearchResult best = search(t.task, improving());
+  SearchResult best = search(t.task, improving(5.0));
   ASSERT_TRUE(ValidPlan(t, best));
+  auto count = count_by_name(best.plan);
+  EXPECT_EQ(count["pick"], 16);
+  EXPECT_EQ(count["place"], 16);
   EXPECT_GE(best.stats.plans_found, 2u);
-  // The parallel makespan: each robot does two chains, 2 x 30 and 7 epsilons.
-  EXPECT_NEAR(best.makespan, 60.007, 1e-9) << format_plan(best.plan);
+  EXPECT_LT(best.makespan, first.makespan - 1) << format_plan(best.plan);
+  // Sixteen chains of 30 over two robots: no plan is shorter than 8 x 30.
+  EXPECT_GE(best.makespan, 240.0);
 }
 
 TEST(SearchRestock, TimeLimitDuringImprovementKeepsTheBestPlanSoFar) {
