@@ -6,8 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
+#include <ctime>
 #include <fstream>
 #include <map>
 #include <set>
@@ -63,6 +63,9 @@ SearchOptions first_plan(double time_limit = 5.0) {
   o.time_limit_s = time_limit;
   return o;
 }
+
+/// Time limits are on CPU time: so are the tests' measurements of them.
+double cpu_seconds_since(std::clock_t t0) { return static_cast<double>(std::clock() - t0) / CLOCKS_PER_SEC; }
 
 /// Anytime search with short improvement rounds, so that the test stays fast.
 SearchOptions improving(double time_limit = 2.0) {
@@ -671,9 +674,9 @@ TEST(Search, TimeLimitExpires) {
   // 2^16 switch settings times the a/b states: far more than 0.1 s of search.
   Problem t = load(kExclusive, exclusive_problem(16));
   ASSERT_TRUE(t.ok);
-  auto t0 = std::chrono::steady_clock::now();
+  std::clock_t t0 = std::clock();
   SearchResult r = search(t.task, first_plan(0.1));
-  double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double seconds = cpu_seconds_since(t0);
   EXPECT_EQ(r.outcome, SearchOutcome::TimedOut);
   EXPECT_FALSE(r.exhausted);
   EXPECT_LT(seconds, 0.6);
@@ -871,9 +874,10 @@ TEST(SearchRestock, TimeLimitDuringImprovementKeepsTheBestPlanSoFar) {
   o.anytime = true;
   o.time_limit_s = 0.3;
   o.patience_s = 10;  // improvement rounds would run on; the time limit stops them
-  auto t0 = std::chrono::steady_clock::now();
+  // The limit is on CPU time (a loaded machine stretches the wall clock, not this).
+  std::clock_t t0 = std::clock();
   SearchResult r = search(t.task, o);
-  double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double seconds = cpu_seconds_since(t0);
   EXPECT_LT(seconds, 0.8);
   EXPECT_EQ(r.outcome, SearchOutcome::Solved);
   ASSERT_TRUE(ValidPlan(t, r));
