@@ -1,5 +1,6 @@
 // `restock plan DOMAIN PROBLEM [--time-limit SECONDS] [--out PLANFILE]`: the temporal planner.
 // The plan goes to standard output in the IPC format; statistics and progress to standard error.
+#include <csignal>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -63,6 +64,10 @@ int report_solution(const planner::Solution& s, double time_limit, bool quiet) {
   return kOk;
 }
 
+void stop_search_on_cpu_limit() {
+  std::signal(SIGXCPU, [](int) { planner::request_stop(); });
+}
+
 namespace {
 
 int run_plan(const PlanOptions& o) {
@@ -116,6 +121,7 @@ int run_plan(const PlanOptions& o) {
   options.time_limit_s = o.time_limit;
   options.anytime = !o.first;
   if (!o.quiet) options.progress = [](const std::string& line) { std::cerr << "restock plan: " << line << "\n"; };
+  stop_search_on_cpu_limit();
   auto solution = planner::solve(domain, problem, options, diag);
   std::cerr << diag.format_all();
   if (!solution) return kInputError;

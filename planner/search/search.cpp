@@ -1,6 +1,7 @@
 #include "planner/search/search.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <ctime>
@@ -16,6 +17,26 @@
 namespace restock::planner {
 
 namespace {
+
+std::atomic<bool> g_stop_requested{false};
+
+// A search's big stores: freed when the search returns, except after request_stop(): the process
+// is ending then (a CPU limit leaves it two seconds), and freeing millions of nodes takes long.
+template <class T>
+class Store {
+ public:
+  Store() : p_(new T()) {}
+  ~Store() {
+    if (!g_stop_requested.load()) delete p_;
+  }
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+  T& operator*() { return *p_; }
+  T* operator->() { return p_; }
+
+ private:
+  T* p_;
+};
 
 // Time limits are on the process's CPU time, as planning competitions and benchmark scripts
 // count it (two planners sharing a core each get their own time).
@@ -114,6 +135,7 @@ class Searcher {
     return k <= 0 ? 0.0 : k * options_.epsilon;
   }
   bool out_of_time() {
+    if (g_stop_requested.load(std::memory_order_relaxed)) timed_out_ = true;
     // The clock is cheap next to an expansion or an evaluation: read it every time.
     {
       double t = elapsed();
@@ -540,8 +562,10 @@ std::optional<Node> Searcher::best_first(double weight, double bound, bool greed
     return a.order > b.order;
   };
   std::priority_queue<Entry, std::vector<Entry>, decltype(cmp)> open(cmp);
-  std::vector<std::unique_ptr<Node>> nodes;
-  std::unordered_map<std::uint64_t, std::vector<std::size_t>> best_at;  // hash -> nodes
+  Store<std::vector<std::unique_ptr<Node>>> node_store;
+  Store<std::unordered_map<std::uint64_t, std::vector<std::size_t>>> best_at_store;
+  auto& nodes = *node_store;
+  auto& best_at = *best_at_store;  // hash -> nodes
   std::size_t order = 0;
   auto priority = [&](const Node& n) {
     if (greedy) return static_cast<double>(n.h);
@@ -635,6 +659,8 @@ SearchResult Searcher::run() {
 }
 
 }  // namespace
+
+void request_stop() { g_stop_requested.store(true); }
 
 SearchResult search(const GroundTask& task, const SearchOptions& options) {
   Searcher s(task, options);

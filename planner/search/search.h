@@ -43,4 +43,9 @@ struct SearchResult {
 
 SearchResult search(const GroundTask& task, const SearchOptions& options);
 
+/// Asks the running search to stop as if its time were up: it returns the best plan it has. Safe to
+/// call from a signal handler (SIGXCPU, when a CPU limit is reached); after it, the search leaves
+/// its memory to the ending process instead of freeing it.
+void request_stop();
+
 }  // namespace restock::planner
