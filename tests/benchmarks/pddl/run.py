@@ -661,7 +661,7 @@ def build_report(records, refs, args, meta, markdown):
     touts = [r for r in records if r["status"].startswith("time-out")]
     if touts:
         note = ("", "Time-outs: %d runs, on median %.1f s CPU (%.1f s wall) of the %g s limit: restock's "
-                "--time-limit is on the wall clock and excludes grounding%s." % (
+                "--time-limit is on CPU time, grounding included%s." % (
                     len(touts), median([r["cpu_s"] for r in touts]), median([r["wall_s"] for r in touts]),
                     args.time_limit, "; load average %s at the start, %s at the end" % (
                         meta.get("loadavg_start", "?"), meta.get("loadavg_end", "?"))
