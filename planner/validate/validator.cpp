@@ -1033,8 +1033,9 @@ class Executor {
         ok = false;
         continue;
       }
-      // Within the tolerance: plans print durations with three decimals.
-      double d = g.step->duration, tol = options_.epsilon;
+      // Within the tolerance: plans print durations with three decimals (and a duration computed as
+      // the difference of two times may be a rounding error above it).
+      double d = g.step->duration, tol = options_.epsilon * (1 + 1e-6);
       bool holds = false;
       switch (dc.op) {
         case CompareOp::Eq: holds = std::fabs(d - *bound) <= tol; break;

@@ -247,6 +247,28 @@ TEST(Validator, WrongOrMissingDuration) {
   EXPECT_TRUE(Valid(run(t, "0.000: (pick r i a) [5.0004]\n5.001: (move r a b) [10]\n15.002: (drop r i b) [5]\n")));
 }
 
+TEST(Validator, ZeroDurationActionTakesEpsilon) {
+  // (= ?duration 0) is met by the shortest duration a plan can give (epsilon), also when the
+  // duration comes from subtracting two times and rounds a little above it.
+  Task t = load(R"(
+(define (domain flash)
+  (:requirements :strips :durative-actions)
+  (:predicates (done))
+  (:durative-action flash :parameters () :duration (= ?duration 0) :condition (and) :effect (at end (done))))
+)",
+                "(define (problem p) (:domain flash) (:init) (:goal (done)))");
+  EXPECT_TRUE(Valid(run(t, "116.002: (flash)  [0.001]\n")));
+  PlanStep step;
+  step.time = 116.002;
+  step.action = "flash";
+  step.duration = 116.003 - 116.002;
+  Plan plan;
+  plan.steps.push_back(step);
+  ASSERT_GT(plan.steps[0].duration, 0.001);  // the rounding this test is about
+  EXPECT_TRUE(Valid(validate(t.domain, t.problem, plan)));
+  EXPECT_TRUE(HasError(run(t, "0.000: (flash)  [0.003]\n"), "does not satisfy (= ?duration 0)"));
+}
+
 TEST(Validator, KeepGoingReportsEveryError) {
   Task t = load(kShop, shop_problem("(ready a)"));
   const char* plan = "0.000: (move r a b) [10]\n10.001: (drop r i b) [5]\n";
