@@ -584,8 +584,8 @@ def feature_table(recs, refs):
 
 
 def scaled_table(recs, refs):
-    header = ["N", "robots", "restock", "first plan s", "CPU s", "makespan", "POPF CPU s, makespan",
-              "OPTIC CPU s, makespan", "restock vs POPF makespan"]
+    header = ["N", "robots", "restock", "first plan s", "s to POPF's makespan", "CPU s", "makespan",
+              "POPF CPU s, makespan", "OPTIC CPU s, makespan", "restock vs POPF makespan"]
     rows = []
     for r in sorted(recs, key=lambda r: (r["robots"], r["n"])):
         ref = refs["scaled"].get((r["n"], r["robots"]), {})
@@ -605,8 +605,14 @@ def scaled_table(recs, refs):
                 cmp_ = "equal"
         elif popf:
             cmp_ = "no plan"
-        rows.append([str(r["n"]), str(r["robots"]), status, fmt_num(r["first_plan_s"]), fmt_num(r["cpu_s"]),
-                     fmt_num(r["makespan"], 3),
+        # When the planner's progress lines first report a plan as short as POPF's (at 0.1).
+        to_popf = None
+        if r["valid"] and popf:
+            g = r["grounded"]["seconds"] if r.get("grounded") else 0.0
+            hit = next((x for x in r.get("plans") or [] if round(x["makespan"], 1) - popf[1] <= 0.05), None)
+            to_popf = g + hit["after_s"] if hit else None
+        rows.append([str(r["n"]), str(r["robots"]), status, fmt_num(r["first_plan_s"]), fmt_num(to_popf),
+                     fmt_num(r["cpu_s"]), fmt_num(r["makespan"], 3),
                      "%.2f s, %.1f" % popf if popf else "–", "%.2f s, %.1f" % optic if optic else "–", cmp_])
     return header, rows
 
@@ -649,7 +655,8 @@ def build_report(records, refs, args, meta, markdown):
         parts += ["", h("Feature probes (solved and valid)"), render(*feature_table(by_suite["features"], refs))]
     if "scaled" in by_suite:
         parts += ["", h("Scaled restock problems (gen_problem.py N R)"), render(*scaled_table(by_suite["scaled"], refs)),
-                  "", "first plan s: grounding + the planner's clock at its first plan; CPU s: the whole run "
+                  "", "first plan s: grounding + the planner's clock at its first plan; s to POPF's makespan: the same "
+                  "for the first plan at least as short as POPF's; CPU s: the whole run "
                   "(anytime improvement included); makespan: of the printed (best) plan, from restock validate."]
     if "ipc" in by_suite:
         parts += ["", h("IPC sample (first %d instances per domain)" % args.instances),
