@@ -126,6 +126,11 @@ RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilo
       if (units_[u].snap < 2 * n && !locks_[units_[u].snap / 2].empty()) balanced_[f] = true;
   }
   running_remaining_.assign(n, std::nan(""));
+  added_by_actions_.assign(atoms_, false);
+  for (const auto& u : units_)
+    if (u.snap < 2 * n)
+      for (auto f : u.add)
+        if (f < atoms_) added_by_actions_[f] = true;
 }
 
 void RelaxedPlanHeuristic::RadixQueue::push(std::uint64_t key, std::uint32_t value) {
@@ -218,6 +223,10 @@ void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::ve
   auto push = [&](double t, std::uint32_t f) { queue_.push(tick(t), f); };
   auto reach = [&](std::uint32_t u) {
     double t = unit_time(u, fluents);
+    // A fact only the state has, which a timed literal deletes, cannot serve after that time.
+    if (temporal_)
+      for (auto f : units_[u].pre)
+        if (deadline_[f] < t - 1e-9) return;
     unit_time_[u] = t;
     for (auto f : units_[u].add)
       if (t < time_[f]) {
@@ -234,6 +243,18 @@ void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::ve
     if (atoms[f]) now_facts.push_back(static_cast<std::uint32_t>(f));
   for (const auto& r : open) now_facts.push_back(static_cast<std::uint32_t>(atoms_ + r.action));
   for (auto f : now_facts) time_[f] = 0;
+  // Deadlines: the first deleting timed literal of a fact of the state that nothing adds again
+  // (no action, no later timed literal).
+  deadline_.assign(facts_, inf);
+  for (std::size_t k = task_.tils.size(); k-- > next_til;) {
+    const TimedLiteral& til = task_.tils[k];
+    if (til.add)
+      deadline_[til.atom] = -inf;  // added again later: no deadline (marked for now)
+    else if (atoms[til.atom] && !added_by_actions_[til.atom] && deadline_[til.atom] != -inf)
+      deadline_[til.atom] = til.time - now;
+  }
+  for (std::size_t k = next_til; k < task_.tils.size(); ++k)
+    if (deadline_[task_.tils[k].atom] == -inf) deadline_[task_.tils[k].atom] = inf;
   for (std::uint32_t u = 0; u < units_.size(); ++u) {
     const Unit& unit = units_[u];
     // Timed literals already applied are not available again.

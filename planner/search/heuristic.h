@@ -72,6 +72,8 @@ class RelaxedPlanHeuristic {
   std::vector<double> time_;   // per fact; +inf unreached
   std::vector<int> achiever_;  // per fact: unit, -1 for facts of the state
   std::vector<std::uint32_t> missing_;
+  std::vector<bool> added_by_actions_;     // per atom: some action adds it
+  std::vector<double> deadline_;           // per fact: when a timed literal deletes it for good, from now
   std::vector<double> running_remaining_;  // per action: remaining time when running, else NaN
   // A monotone priority queue on integer keys (a radix heap): the facts to process, by time.
   class RadixQueue {

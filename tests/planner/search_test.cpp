@@ -17,6 +17,7 @@
 #include "planner/ground/grounder.h"
 #include "planner/pddl/parser.h"
 #include "planner/plan.h"
+#include "planner/search/heuristic.h"
 #include "planner/search/search.h"
 #include "planner/task.h"
 #include "planner/validate/validator.h"
@@ -291,6 +292,99 @@ TEST(Search, RequiredConcurrencyInstantInsideDurative) {
   EXPECT_GT(f->time, a->time);
   EXPECT_LT(f->time, a->time + a->duration);
   EXPECT_NEAR(r.makespan, 10, 1e-9);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The temporal relaxed planning graph heuristic
+
+const char* kDeadline = R"(
+(define (domain deadline)
+  (:requirements :strips :durative-actions :timed-initial-literals)
+  (:predicates (open) (slow-ok) (done))
+  (:durative-action quick
+    :parameters () :duration (= ?duration 10)
+    :condition (and (at start (open)) (at end (open)))
+    :effect (at end (done)))
+  (:durative-action slow
+    :parameters () :duration (= ?duration 30)
+    :condition (at start (slow-ok))
+    :effect (at end (done))))
+)";
+
+Problem load_files(const std::string& domain, const std::string& problem);  // planner/domains/ files
+
+int h_of_initial_state(const GroundTask& task, std::vector<std::uint32_t>* helpful = nullptr) {
+  RelaxedPlanHeuristic h(task, 0.001);
+  std::vector<bool> atoms = task.init;
+  return h.evaluate(atoms, task.init_fluents, {}, 0, 0.0, helpful);
+}
+
+TEST(Heuristic, AFactATimedLiteralDeletesServesOnlyUntilThen) {
+  // (open) closes at 5 for good; quick needs it at its end, 10 later: only slow can reach the goal.
+  Problem t = load(kDeadline,
+                   "(define (problem p) (:domain deadline) (:init (open) (slow-ok) (at 5 (not (open))))"
+                   " (:goal (done)))");
+  ASSERT_TRUE(t.ok);
+  std::vector<std::uint32_t> helpful;
+  EXPECT_EQ(h_of_initial_state(t.task, &helpful), 2);  // slow's start and end
+  ASSERT_EQ(helpful.size(), 1u);
+  EXPECT_EQ(t.task.actions[helpful[0] / 2].name, "slow");
+  // Without slow, the relaxation sees that nothing reaches the goal.
+  Problem u =
+      load(kDeadline, "(define (problem p) (:domain deadline) (:init (open) (at 5 (not (open)))) (:goal (done)))");
+  ASSERT_TRUE(u.ok);
+  EXPECT_EQ(h_of_initial_state(u.task), RelaxedPlanHeuristic::kDeadEnd);
+  // A window that opens again later has no deadline.
+  Problem w = load(kDeadline,
+                   "(define (problem p) (:domain deadline) (:init (open) (at 5 (not (open))) (at 20 (open)))"
+                   " (:goal (done)))");
+  ASSERT_TRUE(w.ok);
+  EXPECT_EQ(h_of_initial_state(w.task), 2);
+}
+
+// The report's POPF-style store with a second robot: `can_move ?r` is a lock (every action deletes
+// it at start and adds it back at end).
+std::string popf_store_with_two_robots() {
+  std::string text = read_text(domains_dir() + "restock-popf-problem.pddl");
+  auto replace = [&](const std::string& from, const std::string& to) {
+    auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+  };
+  replace("robot1 - robot", "robot1 robot2 - robot");
+  replace("(can_move robot1)", "(can_move robot1) (robot-at robot2 wp0) (free robot2) (can_move robot2)");
+  return text;
+}
+
+TEST(Heuristic, WorkSpreadsOverAgentsAndTheEstimateSeesIt) {
+  // Two robots, four products: the relaxed plan gives each robot work (its helpful snaps start
+  // both robots), and the time it estimates is no more than with one robot.
+  std::string domain = read_text(domains_dir() + "restock-popf.pddl");
+  Problem one = load(domain, read_text(domains_dir() + "restock-popf-problem.pddl"));
+  Problem two = load(domain, popf_store_with_two_robots());
+  ASSERT_TRUE(one.ok && two.ok);
+  RelaxedPlanHeuristic h1(one.task, 0.001), h2(two.task, 0.001);
+  std::vector<bool> a1 = one.task.init, a2 = two.task.init;
+  std::vector<std::uint32_t> helpful;
+  ASSERT_NE(h1.evaluate(a1, one.task.init_fluents, {}, 0, 0.0, nullptr), RelaxedPlanHeuristic::kDeadEnd);
+  ASSERT_NE(h2.evaluate(a2, two.task.init_fluents, {}, 0, 0.0, &helpful), RelaxedPlanHeuristic::kDeadEnd);
+  ASSERT_TRUE(h2.has_locks());
+  std::set<std::string> robots;
+  for (auto snap : helpful) robots.insert(two.task.actions[snap / 2].args.at(0));
+  EXPECT_EQ(robots, (std::set<std::string>{"robot1", "robot2"}));
+  EXPECT_GT(h1.remaining_time(), 0);
+  EXPECT_LE(h2.remaining_time(), h1.remaining_time());
+}
+
+TEST(Heuristic, ARunningActionEndsWhenItsRemainingTimeHasPassed) {
+  Problem t = load(kDeadline, "(define (problem p) (:domain deadline) (:init (open)) (:goal (done)))");
+  ASSERT_TRUE(t.ok);
+  std::uint32_t quick = 0;
+  while (t.task.actions[quick].name != "quick") ++quick;
+  RelaxedPlanHeuristic h(t.task, 0.001);
+  std::vector<bool> atoms = t.task.init;
+  EXPECT_EQ(h.evaluate(atoms, t.task.init_fluents, {{quick, 4.0}}, 0, 6.0, nullptr), 1);  // its end
+  EXPECT_NEAR(h.remaining_time(), 4.0, 1e-9);
 }
 
 const char* kStretch = R"(
