@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <map>
+#include <string>
 
 namespace restock::planner {
 
@@ -101,19 +103,80 @@ RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilo
   duration_ = static_duration_;
   for (auto& d : duration_)
     if (std::isnan(d)) d = epsilon;
-  // Locks: facts an action's start deletes and its end adds back, unconditionally.
+  // Locks: what a durative action holds while it runs, so that two actions holding the same one
+  // cannot overlap. Two kinds: a fact its start deletes and its end adds back (a robot's
+  // "free"), and a state variable its start deletes or its invariant needs (a robot's position,
+  // when the robot is somewhere else after each move). State variables: the atoms of a predicate
+  // with two or more arguments that share the first, when every action adding one deletes one
+  // and the initial state has at most one.
+  std::vector<std::string> predicate(atoms_), first_arg(atoms_);
+  for (std::size_t f = 0; f < atoms_; ++f) {
+    const std::string& name = task.atom_names[f];  // "(pred a b ...)"
+    std::size_t p_end = name.find(' ');
+    if (name.size() < 2 || p_end == std::string::npos) continue;
+    std::size_t a_end = name.find_first_of(" )", p_end + 1);
+    if (a_end == std::string::npos || name[a_end] != ' ') continue;  // fewer than two arguments
+    predicate[f] = name.substr(1, p_end - 1);
+    first_arg[f] = name.substr(p_end + 1, a_end - p_end - 1);
+  }
+  std::map<std::string, bool> functional;
+  for (std::size_t f = 0; f < atoms_; ++f)
+    if (!predicate[f].empty() && !task.derived[f]) functional.emplace(predicate[f], true);
+  std::map<std::pair<std::string, std::string>, int> initially;
+  for (std::size_t f = 0; f < atoms_; ++f)
+    if (task.init[f] && functional.count(predicate[f]) && ++initially[{predicate[f], first_arg[f]}] > 1)
+      functional[predicate[f]] = false;
+  for (const auto& act : task.actions) {
+    std::vector<AtomId> adds, dels;
+    for (const Snap* snap : {&act.start, &act.end})
+      for (const auto& g : snap->effects) {
+        adds.insert(adds.end(), g.add.begin(), g.add.end());
+        if (g.condition.kind == Formula::Kind::True) dels.insert(dels.end(), g.del.begin(), g.del.end());
+      }
+    for (auto f : adds) {
+      if (predicate[f].empty()) continue;
+      bool deletes_one = false;
+      for (auto d : dels) deletes_one = deletes_one || (predicate[d] == predicate[f] && first_arg[d] == first_arg[f]);
+      if (!deletes_one) functional[predicate[f]] = false;
+    }
+  }
+  // One lock per state variable, one per other fact.
+  std::vector<std::uint32_t> lock_of(atoms_);
+  std::map<std::pair<std::string, std::string>, std::uint32_t> variable;
+  locks_count_ = 0;
+  for (std::size_t f = 0; f < atoms_; ++f) {
+    bool is_variable = !predicate[f].empty() && functional.count(predicate[f]) && functional[predicate[f]];
+    if (!is_variable) {
+      lock_of[f] = locks_count_++;
+      continue;
+    }
+    auto [it, inserted] = variable.emplace(std::make_pair(predicate[f], first_arg[f]), locks_count_);
+    if (inserted) ++locks_count_;
+    lock_of[f] = it->second;
+    state_variable_atom_.push_back(static_cast<AtomId>(f));
+  }
+  std::vector<bool> in_variable(atoms_, false);
+  for (auto f : state_variable_atom_) in_variable[f] = true;
   locks_.assign(n, {});
   for (std::size_t a = 0; a < n; ++a) {
     const GroundAction& act = task.actions[a];
     if (!act.durative) continue;
+    auto& locks = locks_[a];
     for (const auto& gs : act.start.effects) {
       if (gs.condition.kind != Formula::Kind::True) continue;
-      for (auto d : gs.del)
+      for (auto d : gs.del) {
+        bool back = in_variable[d];
         for (const auto& ge : act.end.effects)
           if (ge.condition.kind == Formula::Kind::True && std::find(ge.add.begin(), ge.add.end(), d) != ge.add.end())
-            locks_[a].push_back(d);
-      has_locks_ = has_locks_ || !locks_[a].empty();
+            back = true;
+        if (back) locks.push_back(lock_of[d]);
+      }
     }
+    for (auto f : act.invariant_atoms)
+      if (f < atoms_ && in_variable[f]) locks.push_back(lock_of[f]);
+    std::sort(locks.begin(), locks.end());
+    locks.erase(std::unique(locks.begin(), locks.end()), locks.end());
+    has_locks_ = has_locks_ || !locks.empty();
   }
   // Facts with a choice of achievers, some of them holding locks.
   units_adding_.assign(facts_, {});
@@ -141,7 +204,9 @@ void RelaxedPlanHeuristic::RadixQueue::push(std::uint64_t key, std::uint32_t val
 }
 
 std::uint32_t RelaxedPlanHeuristic::RadixQueue::pop() {
-  if (buckets_[0].empty()) {
+  if (head_ == buckets_[0].size()) {
+    buckets_[0].clear();
+    head_ = 0;
     std::size_t i = 1;
     while (buckets_[i].empty()) ++i;
     std::uint64_t least = buckets_[i][0].first;
@@ -150,14 +215,14 @@ std::uint32_t RelaxedPlanHeuristic::RadixQueue::pop() {
     for (const auto& e : buckets_[i]) buckets_[bucket(e.first)].push_back(e);
     buckets_[i].clear();
   }
-  std::uint32_t value = buckets_[0].back().second;
-  buckets_[0].pop_back();
+  // Equal keys come out in the order they went in, as a breadth-first layer would.
   --size_;
-  return value;
+  return buckets_[0][head_++].second;
 }
 
 void RelaxedPlanHeuristic::RadixQueue::clear() {
   for (auto& b : buckets_) b.clear();
+  head_ = 0;
   last_ = 0;
   size_ = 0;
 }
@@ -177,7 +242,6 @@ double RelaxedPlanHeuristic::unit_time(std::uint32_t u, const std::vector<double
   double latest = 0;
   for (auto f : unit.pre) latest = std::max(latest, time_[f]);
   if (unit.snap == kAxiomSnap) return latest;
-  if (!temporal_) return latest + epsilon_;  // layers: every snap one step
   if (unit.snap >= 2 * n) return std::max(epsilon_, task_.tils[unit.snap - 2 * n].time - now_);
   std::uint32_t a = unit.snap / 2;
   if (!task_.actions[a].durative || unit.snap % 2 == 0) return latest + epsilon_;
@@ -209,8 +273,57 @@ double RelaxedPlanHeuristic::unit_time(std::uint32_t u, const std::vector<double
   return std::max(end, others + epsilon_);
 }
 
+void RelaxedPlanHeuristic::explore_layers(const std::vector<bool>& atoms, const std::vector<RunningAction>& open,
+                                          std::size_t next_til) {
+  // FF's planning graph: a unit is in the layer after its last condition; a fact's time is its layer.
+  const double inf = std::numeric_limits<double>::infinity();
+  const std::size_t n = task_.actions.size();
+  time_.assign(facts_, inf);
+  achiever_.assign(facts_, -1);
+  unit_time_.assign(units_.size(), inf);
+  missing_.assign(units_.size(), 0);
+  for (std::uint32_t u = 0; u < units_.size(); ++u) {
+    const Unit& unit = units_[u];
+    // Timed literals already applied are not available again.
+    if (unit.snap != kAxiomSnap && unit.snap >= 2 * n && unit.snap - 2 * n < next_til)
+      missing_[u] = 1u << 30;
+    else
+      missing_[u] = static_cast<std::uint32_t>(unit.pre.size());
+  }
+  auto now_fact = [&](std::uint32_t f) {
+    time_[f] = 0;
+    for (auto u : units_needing_[f]) --missing_[u];
+  };
+  for (std::size_t f = 0; f < atoms_; ++f)
+    if (atoms[f]) now_fact(static_cast<std::uint32_t>(f));
+  for (const auto& r : open) now_fact(static_cast<std::uint32_t>(atoms_ + r.action));
+  std::vector<std::uint32_t> ready, next_facts;
+  for (std::uint32_t u = 0; u < units_.size(); ++u)
+    if (missing_[u] == 0) ready.push_back(u);
+  for (int level = 0; !ready.empty(); ++level) {
+    next_facts.clear();
+    for (auto u : ready) {
+      unit_time_[u] = level;
+      for (auto f : units_[u].add)
+        if (time_[f] == inf) {
+          time_[f] = level + 1;
+          achiever_[f] = static_cast<int>(u);
+          next_facts.push_back(f);
+        }
+    }
+    ready.clear();
+    for (auto f : next_facts)
+      for (auto u : units_needing_[f])
+        if (--missing_[u] == 0) ready.push_back(u);
+  }
+}
+
 void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::vector<double>& fluents,
                                    const std::vector<RunningAction>& open, std::size_t next_til, double now) {
+  if (!temporal_) {
+    explore_layers(atoms, open, next_til);
+    return;
+  }
   const double inf = std::numeric_limits<double>::infinity();
   now_ = now;
   time_.assign(facts_, inf);
@@ -224,9 +337,8 @@ void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::ve
   auto reach = [&](std::uint32_t u) {
     double t = unit_time(u, fluents);
     // A fact only the state has, which a timed literal deletes, cannot serve after that time.
-    if (temporal_)
-      for (auto f : units_[u].pre)
-        if (deadline_[f] < t - 1e-9) return;
+    for (auto f : units_[u].pre)
+      if (deadline_[f] < t - 1e-9) return;
     unit_time_[u] = t;
     for (auto f : units_[u].add)
       if (t < time_[f]) {
@@ -331,7 +443,7 @@ int RelaxedPlanHeuristic::evaluate(const std::vector<bool>& atoms, const std::ve
   // them instead of giving everything to whichever is a moment earlier.
   marked_.assign(facts_, false);
   used_.assign(units_.size(), false);
-  load_.assign(atoms_, 0.0);
+  load_.assign(locks_count_, 0.0);
   loaded_.assign(task_.actions.size(), false);
   for (const auto& r : open) {
     loaded_[r.action] = true;  // a running action holds its locks for what remains of it

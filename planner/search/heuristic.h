@@ -42,6 +42,7 @@ class RelaxedPlanHeuristic {
   /// Temporal (the default): facts by earliest time, work spread over locks. Otherwise layers as
   /// in FF's planning graph (each snap one step, durations ignored), earliest achievers only.
   void set_temporal(bool on) { temporal_ = on; }
+  bool temporal() const { return temporal_; }
   /// Whether some action holds a lock (then remaining_time() sees agents' work).
   bool has_locks() const { return has_locks_; }
 
@@ -53,6 +54,7 @@ class RelaxedPlanHeuristic {
   };
   void explore(const std::vector<bool>& atoms, const std::vector<double>& fluents,
                const std::vector<RunningAction>& open, std::size_t next_til, double now);
+  void explore_layers(const std::vector<bool>& atoms, const std::vector<RunningAction>& open, std::size_t next_til);
   double unit_time(std::uint32_t u, const std::vector<double>& fluents);
   int choose_achiever(std::uint32_t f) const;
 
@@ -63,9 +65,11 @@ class RelaxedPlanHeuristic {
   std::vector<Unit> units_;
   std::vector<std::vector<std::uint32_t>> units_needing_;  // fact -> units
   std::vector<std::vector<std::uint32_t>> goal_alternatives_;
-  std::vector<double> static_duration_;                   // per action: its shortest duration, NaN when state-dependent
-  std::vector<double> duration_;                          // per action: the shortest duration last seen
-  std::vector<std::vector<AtomId>> locks_;                // per action
+  std::vector<double> static_duration_;            // per action: its shortest duration, NaN when state-dependent
+  std::vector<double> duration_;                   // per action: the shortest duration last seen
+  std::vector<std::vector<std::uint32_t>> locks_;  // per action
+  std::uint32_t locks_count_ = 0;
+  std::vector<AtomId> state_variable_atom_;               // atoms grouped into state variables
   std::vector<std::vector<std::uint32_t>> units_adding_;  // fact -> units
   std::vector<bool> balanced_;                            // per fact: achievers to choose among by load
   // Exploration state.
@@ -88,6 +92,7 @@ class RelaxedPlanHeuristic {
     std::vector<std::pair<std::uint64_t, std::uint32_t>> buckets_[65];
     std::uint64_t last_ = 0;
     std::size_t size_ = 0;
+    std::size_t head_ = 0;  // bucket 0 is taken from the front
   };
   std::uint64_t tick(double t) const;
 

@@ -155,6 +155,7 @@ class Searcher {
   Plan extract(const Node& n) const;
   void progress(const char* phase, int h);
 
+  bool better_step(const Node& a, const Node& b) const;
   std::optional<Node> hill_climb();
   std::optional<Node> best_first(double weight, double bound, bool greedy);
 
@@ -473,11 +474,11 @@ struct NodeEq {
   bool operator()(const Node* a, const Node* b) const { return same_state(*a, *b); }
 };
 
-// Among improving children: lower h; then the earliest estimated end (the heuristic's remaining
-// time sees how work spreads over agents); then the earliest makespan.
-bool better_step(const Node& a, const Node& b) {
+// Among improving children: lower h; then, with the temporal relaxation, the earliest estimated
+// end (its remaining time sees how work spreads over agents); then the earliest makespan.
+bool Searcher::better_step(const Node& a, const Node& b) const {
   if (a.h != b.h) return a.h < b.h;
-  if (a.estimate != b.estimate) return a.estimate < b.estimate;
+  if (heuristic_.temporal() && a.estimate != b.estimate) return a.estimate < b.estimate;
   return a.makespan < b.makespan;
 }
 
@@ -606,7 +607,16 @@ std::optional<Node> Searcher::best_first(double weight, double bound, bool greed
 
 SearchResult Searcher::run() {
   SearchResult result;
-  std::optional<Node> found = hill_climb();
+  // The first plan: with agents (locks), hill-climbing on the temporal relaxation first, which
+  // spreads work over them; then (or without agents) on FF's layered graph, which measured better
+  // on the IPC domains; greedy best-first search on it if hill-climbing fails.
+  std::optional<Node> found;
+  if (heuristic_.has_locks()) {
+    heuristic_.set_temporal(true);
+    found = hill_climb();
+  }
+  heuristic_.set_temporal(false);
+  if (!found && !timed_out_) found = hill_climb();
   if (!found && !timed_out_) found = best_first(1.0, std::numeric_limits<double>::infinity(), true);
   if (!found) {
     result.outcome = timed_out_ ? SearchOutcome::TimedOut : SearchOutcome::Unsolvable;
