@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <filesystem>
 #include <sstream>
 
@@ -1150,11 +1150,12 @@ TEST(PddlBenchmarks, LargestInstanceParsesWellUnderASecond) {
   Domain d;
   Problem p;
   Diagnostics diag;
-  auto start = std::chrono::steady_clock::now();
+  // CPU time: a loaded machine stretches the wall clock, not the work.
+  std::clock_t start = std::clock();
   ASSERT_TRUE(parse_domain_file(largest.domain.string(), d, diag) && check_domain(d, diag) &&
               parse_problem_file(largest.problem.string(), p, diag) && check_problem(d, p, diag))
       << messages(diag);
-  double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  double seconds = static_cast<double>(std::clock() - start) / CLOCKS_PER_SEC;
   EXPECT_LT(seconds, 0.25) << largest.problem << " (" << size << " bytes)";
   EXPECT_GT(p.init.size(), 1000u);
 }
