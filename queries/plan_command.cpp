@@ -120,6 +120,7 @@ int run_plan(const PlanOptions& o) {
   planner::SearchOptions options;
   options.time_limit_s = o.time_limit;
   options.anytime = !o.first;
+  options.free_memory = false;  // the process ends after this search
   if (!o.quiet) options.progress = [](const std::string& line) { std::cerr << "restock plan: " << line << "\n"; };
   stop_search_on_cpu_limit();
   auto solution = planner::solve(domain, problem, options, diag);

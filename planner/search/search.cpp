@@ -20,14 +20,23 @@ namespace {
 
 std::atomic<bool> g_stop_requested{false};
 
-// A search's big stores: freed when the search returns, except after request_stop(): the process
-// is ending then (a CPU limit leaves it two seconds), and freeing millions of nodes takes long.
+// A search's big stores: freed when the search returns, unless the process ends right after it
+// (SearchOptions::free_memory) or is being stopped (request_stop(): a CPU limit leaves it two
+// seconds): freeing millions of nodes takes long.
+std::vector<const void*>& left_to_exit() {
+  static auto* stores = new std::vector<const void*>();
+  return *stores;
+}
+
 template <class T>
 class Store {
  public:
-  Store() : p_(new T()) {}
+  explicit Store(bool free) : p_(new T()), free_(free) {}
   ~Store() {
-    if (!g_stop_requested.load()) delete p_;
+    if (free_ && !g_stop_requested.load())
+      delete p_;
+    else
+      left_to_exit().push_back(p_);  // still reachable: not a leak to the leak checker
   }
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
@@ -36,6 +45,7 @@ class Store {
 
  private:
   T* p_;
+  bool free_;
 };
 
 // Time limits are on the process's CPU time, as planning competitions and benchmark scripts
@@ -563,8 +573,8 @@ std::optional<Node> Searcher::best_first(double weight, double bound, bool greed
     return a.order > b.order;
   };
   std::priority_queue<Entry, std::vector<Entry>, decltype(cmp)> open(cmp);
-  Store<std::vector<std::unique_ptr<Node>>> node_store;
-  Store<std::unordered_map<std::uint64_t, std::vector<std::size_t>>> best_at_store;
+  Store<std::vector<std::unique_ptr<Node>>> node_store(options_.free_memory);
+  Store<std::unordered_map<std::uint64_t, std::vector<std::size_t>>> best_at_store(options_.free_memory);
   auto& nodes = *node_store;
   auto& best_at = *best_at_store;  // hash -> nodes
   std::size_t order = 0;
@@ -587,6 +597,7 @@ std::optional<Node> Searcher::best_first(double weight, double bound, bool greed
     ++stats_.expanded;
     progress(greedy ? "best-first" : "improving", node.h);
     for (const auto& s : applicable(node)) {
+      if (out_of_time()) return std::nullopt;  // one expansion may evaluate many children
       auto child = apply(node, s);
       if (!child) continue;
       if (child->makespan >= bound - options_.epsilon / 2) continue;

@@ -22,6 +22,9 @@ struct SearchOptions {
   bool anytime = true;      // keep improving makespan after the first plan
   double patience_s = 0.5;  // an improvement round gives up after max(this, 16 x first-plan time)
   std::function<void(const std::string&)> progress;  // progress lines (stderr), may be empty
+  // False in a process that ends after the search (restock plan, run): the search's stores are left
+  // to the process's exit, since freeing millions of nodes can take seconds past the time limit.
+  bool free_memory = true;
 };
 
 struct SearchStats {
