@@ -623,8 +623,12 @@ SearchResult Searcher::run() {
   // on the IPC domains; greedy best-first search on it if hill-climbing fails.
   std::optional<Node> found;
   if (heuristic_.has_locks()) {
+    // A tenth of the time at most: where it does not lead to a plan quickly, the layered graph may.
     heuristic_.set_temporal(true);
+    patience_deadline_ = elapsed() + 0.1 * options_.time_limit_s;
     found = hill_climb();
+    patience_over_ = false;
+    patience_deadline_ = std::numeric_limits<double>::infinity();
   }
   heuristic_.set_temporal(false);
   if (!found && !timed_out_) found = hill_climb();
