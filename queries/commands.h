@@ -25,15 +25,17 @@ using Runner = std::function<int()>;
 
 namespace restock::planner {
 struct Solution;
+struct SearchOptions;
 }
 
 namespace restock::queries {
 
 /// Prints a solution's statistics and outcome to standard error; returns the exit code for it.
 int report_solution(const planner::Solution& s, double time_limit, bool quiet);
-/// When the process reaches its CPU limit (SIGXCPU, as benchmark scripts set it), the search stops
-/// and the best plan found so far is still printed.
-void stop_search_on_cpu_limit();
+/// Options for the one search a command process runs before it ends: its stores are left to the
+/// exit, and when the process reaches its CPU limit (SIGXCPU, as benchmark scripts set it) the
+/// search stops and the best plan found so far is still printed.
+void prepare_last_search(planner::SearchOptions& options);
 
 Runner add_reason_command(CLI::App& app);
 Runner add_query_command(CLI::App& app);

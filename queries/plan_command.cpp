@@ -64,7 +64,8 @@ int report_solution(const planner::Solution& s, double time_limit, bool quiet) {
   return kOk;
 }
 
-void stop_search_on_cpu_limit() {
+void prepare_last_search(planner::SearchOptions& options) {
+  options.free_memory = false;
   std::signal(SIGXCPU, [](int) { planner::request_stop(); });
 }
 
@@ -120,9 +121,8 @@ int run_plan(const PlanOptions& o) {
   planner::SearchOptions options;
   options.time_limit_s = o.time_limit;
   options.anytime = !o.first;
-  options.free_memory = false;  // the process ends after this search
   if (!o.quiet) options.progress = [](const std::string& line) { std::cerr << "restock plan: " << line << "\n"; };
-  stop_search_on_cpu_limit();
+  prepare_last_search(options);
   auto solution = planner::solve(domain, problem, options, diag);
   std::cerr << diag.format_all();
   if (!solution) return kInputError;

@@ -118,8 +118,7 @@ int run(const RunOptions& o) {
   }
   planner::SearchOptions options;
   options.time_limit_s = o.time_limit;
-  options.free_memory = false;  // the process ends after this search
-  stop_search_on_cpu_limit();
+  prepare_last_search(options);
   auto solution = planner::solve(domain, problem, options, diag);
   std::cerr << diag.format_all();
   if (!solution) return kInputError;

@@ -10,6 +10,28 @@
 
 namespace restock::planner {
 
+namespace {
+
+// The least duration an action's constraints allow (their lower bounds; 0 without one). Without
+// fluents, NaN when a bound depends on the state; with them, a bound that is undefined is skipped.
+double shortest_duration(const GroundAction& act, const std::vector<double>* fluents) {
+  double lo = 0;
+  std::vector<bool> no_atoms;
+  for (const auto& [op, term] : act.duration) {
+    if (op != pddl::CompareOp::Eq && op != pddl::CompareOp::Ge && op != pddl::CompareOp::Gt) continue;
+    if (!fluents) {
+      if (term.kind != NumTerm::Kind::Const) return std::nan("");
+      lo = std::max(lo, term.value);
+      continue;
+    }
+    double v = planner::evaluate(term, StateView{no_atoms, *fluents});
+    if (!std::isnan(v)) lo = std::max(lo, v);
+  }
+  return lo;
+}
+
+}  // namespace
+
 RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilon)
     : task_(task), epsilon_(epsilon), tick_scale_(16.0 / epsilon) {
   atoms_ = task.atom_names.size();
@@ -28,7 +50,6 @@ RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilo
           const EffectGroup& eg = s.effects[g];
           // (A condition judged at the start was decided before this end snap: it adds nothing here.)
           if (eg.condition.kind != Formula::Kind::True && !eg.condition_at_start) {
-            std::vector<std::vector<AtomId>> dummy;
             std::vector<AtomId> cond_atoms;
             // Conditions of conditional effects: their positive atoms (a conjunction at most).
             std::vector<const Formula*> stack = {&eg.condition};
@@ -66,8 +87,6 @@ RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilo
   }
   // Axioms: a derived atom is reached when its body is (these units cost nothing).
   for (const auto& ax : task.axioms) {
-    Snap body;
-    body.condition = ax.body;
     for (const auto& alt : relaxed_alternatives(ax.body)) {
       Unit u{kAxiomSnap, std::vector<std::uint32_t>(alt.begin(), alt.end()), {ax.head}};
       std::sort(u.pre.begin(), u.pre.end());
@@ -89,15 +108,7 @@ RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilo
   for (auto alt : relaxed_alternatives(task.goal)) goal_alternatives_.emplace_back(alt.begin(), alt.end());
   static_duration_.assign(n, 0.0);
   for (std::size_t a = 0; a < n; ++a) {
-    double lo = 0;
-    for (const auto& [op, term] : task.actions[a].duration) {
-      if (op != pddl::CompareOp::Eq && op != pddl::CompareOp::Ge && op != pddl::CompareOp::Gt) continue;
-      if (term.kind != NumTerm::Kind::Const) {
-        lo = std::nan("");
-        break;
-      }
-      lo = std::max(lo, term.value);
-    }
+    double lo = shortest_duration(task.actions[a], nullptr);
     static_duration_[a] = std::isnan(lo) ? lo : std::max(lo, epsilon);
   }
   duration_ = static_duration_;
@@ -142,6 +153,7 @@ RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilo
   }
   // One lock per state variable, one per other fact.
   std::vector<std::uint32_t> lock_of(atoms_);
+  std::vector<bool> in_variable(atoms_, false);
   std::map<std::pair<std::string, std::string>, std::uint32_t> variable;
   locks_count_ = 0;
   for (std::size_t f = 0; f < atoms_; ++f) {
@@ -153,10 +165,8 @@ RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilo
     auto [it, inserted] = variable.emplace(std::make_pair(predicate[f], first_arg[f]), locks_count_);
     if (inserted) ++locks_count_;
     lock_of[f] = it->second;
-    state_variable_atom_.push_back(static_cast<AtomId>(f));
+    in_variable[f] = true;
   }
-  std::vector<bool> in_variable(atoms_, false);
-  for (auto f : state_variable_atom_) in_variable[f] = true;
   locks_.assign(n, {});
   for (std::size_t a = 0; a < n; ++a) {
     const GroundAction& act = task.actions[a];
@@ -255,33 +265,21 @@ double RelaxedPlanHeuristic::unit_time(std::uint32_t u, const std::vector<double
     end = running_remaining_[a];
   } else {
     double d = static_duration_[a];
-    if (std::isnan(d)) {
-      // A duration that depends on the state: its value now (a guess for the relaxation).
-      d = 0;
-      std::vector<bool> none;
-      StateView view{none, fluents};
-      for (const auto& [op, term] : task_.actions[a].duration) {
-        if (op != pddl::CompareOp::Eq && op != pddl::CompareOp::Ge && op != pddl::CompareOp::Gt) continue;
-        double v = planner::evaluate(term, view);
-        if (!std::isnan(v)) d = std::max(d, v);
-      }
-      d = std::max(d, epsilon_);
-    }
+    // A duration that depends on the state: its value now (a guess for the relaxation).
+    if (std::isnan(d)) d = std::max(shortest_duration(task_.actions[a], &fluents), epsilon_);
     duration_[a] = d;
     end = time_[started] + d;
   }
   return std::max(end, others + epsilon_);
 }
 
-void RelaxedPlanHeuristic::explore_layers(const std::vector<bool>& atoms, const std::vector<RunningAction>& open,
-                                          std::size_t next_til) {
-  // FF's planning graph: a unit is in the layer after its last condition; a fact's time is its layer.
+void RelaxedPlanHeuristic::reset(std::size_t next_til) {
   const double inf = std::numeric_limits<double>::infinity();
   const std::size_t n = task_.actions.size();
   time_.assign(facts_, inf);
   achiever_.assign(facts_, -1);
   unit_time_.assign(units_.size(), inf);
-  missing_.assign(units_.size(), 0);
+  missing_.resize(units_.size());
   for (std::uint32_t u = 0; u < units_.size(); ++u) {
     const Unit& unit = units_[u];
     // Timed literals already applied are not available again.
@@ -290,6 +288,13 @@ void RelaxedPlanHeuristic::explore_layers(const std::vector<bool>& atoms, const 
     else
       missing_[u] = static_cast<std::uint32_t>(unit.pre.size());
   }
+}
+
+void RelaxedPlanHeuristic::explore_layers(const std::vector<bool>& atoms, const std::vector<RunningAction>& open,
+                                          std::size_t next_til) {
+  // FF's planning graph: a unit is in the layer after its last condition; a fact's time is its layer.
+  const double inf = std::numeric_limits<double>::infinity();
+  reset(next_til);
   auto now_fact = [&](std::uint32_t f) {
     time_[f] = 0;
     for (auto u : units_needing_[f]) --missing_[u];
@@ -326,10 +331,7 @@ void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::ve
   }
   const double inf = std::numeric_limits<double>::infinity();
   now_ = now;
-  time_.assign(facts_, inf);
-  achiever_.assign(facts_, -1);
-  missing_.assign(units_.size(), 0);
-  unit_time_.assign(units_.size(), inf);
+  reset(next_til);
   for (const auto& r : open) running_remaining_[r.action] = std::max(r.remaining, epsilon_);
   queue_.clear();
   done_.assign(facts_, false);
@@ -347,7 +349,6 @@ void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::ve
         push(t, f);
       }
   };
-  const std::size_t n = task_.actions.size();
   // Facts of the state (time 0) first: everything they lead to comes at least epsilon later.
   std::vector<std::uint32_t>& now_facts = scratch_;
   now_facts.clear();
@@ -367,14 +368,6 @@ void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::ve
   }
   for (std::size_t k = next_til; k < task_.tils.size(); ++k)
     if (deadline_[task_.tils[k].atom] == -inf) deadline_[task_.tils[k].atom] = inf;
-  for (std::uint32_t u = 0; u < units_.size(); ++u) {
-    const Unit& unit = units_[u];
-    // Timed literals already applied are not available again.
-    if (unit.snap != kAxiomSnap && unit.snap >= 2 * n && unit.snap - 2 * n < next_til)
-      missing_[u] = 1u << 30;
-    else
-      missing_[u] = static_cast<std::uint32_t>(unit.pre.size());
-  }
   for (std::uint32_t u = 0; u < units_.size(); ++u)
     if (missing_[u] == 0) reach(u);
   for (auto f : now_facts)
@@ -443,12 +436,14 @@ int RelaxedPlanHeuristic::evaluate(const std::vector<bool>& atoms, const std::ve
   // them instead of giving everything to whichever is a moment earlier.
   marked_.assign(facts_, false);
   used_.assign(units_.size(), false);
-  load_.assign(locks_count_, 0.0);
-  loaded_.assign(task_.actions.size(), false);
-  for (const auto& r : open) {
-    loaded_[r.action] = true;  // a running action holds its locks for what remains of it
-    for (auto lock : locks_[r.action]) load_[lock] += std::max(r.remaining, epsilon_);
-  }
+  // Loads matter to the temporal mode only (achiever choice and remaining time).
+  load_.assign(temporal_ ? locks_count_ : 0, 0.0);
+  loaded_.assign(task_.actions.size(), !temporal_);
+  if (temporal_)
+    for (const auto& r : open) {
+      loaded_[r.action] = true;  // a running action holds its locks for what remains of it
+      for (auto lock : locks_[r.action]) load_[lock] += std::max(r.remaining, epsilon_);
+    }
   heap_.clear();
   auto mark = [&](std::uint32_t f) {
     if (marked_[f] || achiever_[f] < 0) return;

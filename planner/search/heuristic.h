@@ -3,10 +3,12 @@
 // relaxed away; an end snap needs its start and comes its duration later; actions already running
 // end when their remaining duration has passed; timed literals happen at their time.
 //
-// Facts are reached in order of their earliest time (a generalised Dijkstra over the snaps), and
-// the relaxed plan takes each fact's earliest achiever. The heuristic value is the number of snaps
-// in that plan; because achievers are chosen by time, a plan for a state where one agent is busy
-// hands the work to an idle one, which is what makes the helpful snaps useful with several agents.
+// Facts are reached in order of their earliest time (a generalised Dijkstra over the snaps). The
+// relaxed plan takes for each fact the achiever that could happen earliest once the work already
+// given to the locks it holds is counted (an agent busy with other relaxed work is later), so with
+// several agents it spreads the work and its helpful snaps start all of them. The heuristic value
+// is the number of snaps in that plan. A second mode is FF's layered planning graph with earliest
+// achievers (durations ignored).
 #pragma once
 
 #include <cstdint>
@@ -54,6 +56,7 @@ class RelaxedPlanHeuristic {
   };
   void explore(const std::vector<bool>& atoms, const std::vector<double>& fluents,
                const std::vector<RunningAction>& open, std::size_t next_til, double now);
+  void reset(std::size_t next_til);  // the exploration state, before any fact is reached
   void explore_layers(const std::vector<bool>& atoms, const std::vector<RunningAction>& open, std::size_t next_til);
   double unit_time(std::uint32_t u, const std::vector<double>& fluents);
   int choose_achiever(std::uint32_t f) const;
@@ -69,7 +72,6 @@ class RelaxedPlanHeuristic {
   std::vector<double> duration_;                   // per action: the shortest duration last seen
   std::vector<std::vector<std::uint32_t>> locks_;  // per action
   std::uint32_t locks_count_ = 0;
-  std::vector<AtomId> state_variable_atom_;               // atoms grouped into state variables
   std::vector<std::vector<std::uint32_t>> units_adding_;  // fact -> units
   std::vector<bool> balanced_;                            // per fact: achievers to choose among by load
   // Exploration state.

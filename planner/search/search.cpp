@@ -422,11 +422,11 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
     if (inv.kind != Formula::Kind::True && !holds(inv, StateView{m.atoms, m.fluents, r.duration})) return std::nullopt;
   }
   if (!schedule(m, rec, fixed_time)) return std::nullopt;
-  m.makespan = 0;
-  for (std::size_t i = 0; i < m.times.size(); ++i) {
-    double end = m.times[i];
-    m.makespan = std::max(m.makespan, end);
-  }
+  // The state's time is its latest step (scheduling may have moved earlier steps later); the
+  // makespan also counts the ends of running actions.
+  m.now = 0;
+  for (double t : m.times) m.now = std::max(m.now, t);
+  m.makespan = m.now;
   for (const auto& r : m.open) m.makespan = std::max(m.makespan, m.times[r.start_index] + r.duration);
   hash(m);
   ++stats_.generated;
@@ -435,9 +435,7 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
 
 int Searcher::evaluate(Node& n, std::vector<std::uint32_t>* helpful) {
   ++stats_.evaluated;
-  // The state's time is its latest step; a running action ends its duration after its start.
-  n.now = 0;
-  for (double t : n.times) n.now = std::max(n.now, t);
+  // A running action ends its duration after its start.
   std::vector<RelaxedPlanHeuristic::RunningAction> open;
   for (const auto& r : n.open) open.push_back({r.action, n.times[r.start_index] + r.duration - n.now});
   n.h = heuristic_.evaluate(n.atoms, n.fluents, open, n.next_til, n.now, helpful);
@@ -652,10 +650,9 @@ SearchResult Searcher::run() {
     // Improve makespan: weighted A* with decreasing weights, pruning what cannot beat the best.
     // Each round may take sixteen times what the first plan took (at least half a second): when it finds
     // nothing better in that time, the next weight is tried, and after the last one the search ends.
+    // (The heuristic stays on the layered graph: the makespan term steers this search, and the
+    // plan length in layers weighed against it measured better than the temporal relaxation.)
     double patience = std::max(options_.patience_s, 16 * stats_.first_plan_s);
-    // The makespan term steers this search; the heuristic's plan length in layers, durations
-    // aside, is what it weighs against it (measured better here than the temporal relaxation).
-    heuristic_.set_temporal(false);
     for (double w : {3.0, 1.5, 1.0}) {
       if (timed_out_) break;
       while (!timed_out_) {
