@@ -107,6 +107,9 @@ struct GroundTask {
   // Goal atoms false in every state the relaxation reaches, each with the reason (set when the
   // goal is unreachable: the problem has no plan).
   std::vector<std::pair<std::string, std::string>> unreachable_goals;
+  // The problem's objects (not the domain's constants) with the same declared type, per type with
+  // two or more: where objects that might be interchangeable are looked for (search/symmetry.h).
+  std::vector<std::vector<std::string>> object_kinds;
   bool has_metric = false;
   bool minimize = true;
   NumTerm metric;  // total-time is Duration in this expression

@@ -24,6 +24,7 @@ struct PlanOptions {
   std::string domain, problem, out;
   double time_limit = 10;
   bool first = false;
+  bool no_symmetry = false;
   bool quiet = false;
   // Plan-from-query.
   std::string query, store, style = "clean", write_problem;
@@ -41,6 +42,10 @@ int report_solution(const planner::Solution& s, double time_limit, bool quiet) {
     if (s.search.plans_found > 0)
       std::cerr << fmt::format(" (first plan {:.3f} s, {} plans)", s.search.first_plan_s, s.search.plans_found);
     std::cerr << fmt::format(", initial h {}\n", s.search.initial_h);
+    if (s.search.symmetric_groups > 0)
+      std::cerr << fmt::format(
+          "restock plan: {} interchangeable objects in {} groups, {} symmetric successors not generated\n",
+          s.search.symmetric_objects, s.search.symmetric_groups, s.search.symmetric_pruned);
   }
   switch (s.outcome) {
     case planner::SearchOutcome::Solved: break;
@@ -121,6 +126,7 @@ int run_plan(const PlanOptions& o) {
   planner::SearchOptions options;
   options.time_limit_s = o.time_limit;
   options.anytime = !o.first;
+  options.symmetry = !o.no_symmetry;
   if (!o.quiet) options.progress = [](const std::string& line) { std::cerr << "restock plan: " << line << "\n"; };
   prepare_last_search(options);
   auto solution = planner::solve(domain, problem, options, diag);
@@ -162,6 +168,8 @@ Runner add_plan_command(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--out", o->out, "Also write the plan to this file");
   cmd->add_flag("--first", o->first, "Stop at the first plan (no makespan improvement)");
+  cmd->add_flag("--no-symmetry", o->no_symmetry,
+                "Expand every successor, also those that differ only by interchangeable objects");
   cmd->add_flag("-q,--quiet", o->quiet, "No statistics or progress on standard error");
   return [cmd, o]() -> int {
     if (!cmd->parsed()) return -1;

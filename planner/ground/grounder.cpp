@@ -961,6 +961,19 @@ std::optional<GroundTask> Grounder::run(GroundingStats* stats) {
     task_.metric = ground_term(p_.metric->expr, s);
   }
   task_.init.resize(task_.atom_names.size(), false);
+  {
+    std::set<std::string> constants, seen;
+    for (const auto& c : d_.constants) constants.insert(c.name);
+    std::map<std::vector<std::string>, std::vector<std::string>> kinds;
+    for (const auto& o : p_.objects) {
+      if (constants.count(o.name) || !seen.insert(o.name).second) continue;
+      std::vector<std::string> types = o.types;
+      std::sort(types.begin(), types.end());
+      kinds[types].push_back(o.name);
+    }
+    for (auto& [types, members] : kinds)
+      if (members.size() >= 2) task_.object_kinds.push_back(std::move(members));
+  }
   if (stats) {
     stats->lifted_actions = d_.actions.size();
     stats->ground_actions = task_.actions.size();

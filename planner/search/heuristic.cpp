@@ -444,19 +444,41 @@ int RelaxedPlanHeuristic::evaluate(const std::vector<bool>& atoms, const std::ve
       loaded_[r.action] = true;  // a running action holds its locks for what remains of it
       for (auto lock : locks_[r.action]) load_[lock] += std::max(r.remaining, epsilon_);
     }
+  // Facts to achieve, latest first: a heap on times; in layers, one bucket per layer (a unit's
+  // conditions are in earlier layers than what it adds).
   heap_.clear();
+  for (auto& bucket : layer_buckets_) bucket.clear();
   auto mark = [&](std::uint32_t f) {
     if (marked_[f] || achiever_[f] < 0) return;
     marked_[f] = true;
-    heap_.emplace_back(time_[f], f);
-    std::push_heap(heap_.begin(), heap_.end());
+    if (temporal_) {
+      heap_.emplace_back(time_[f], f);
+      std::push_heap(heap_.begin(), heap_.end());
+      return;
+    }
+    auto layer = static_cast<std::size_t>(time_[f]);
+    if (layer >= layer_buckets_.size()) layer_buckets_.resize(layer + 1);
+    layer_buckets_[layer].push_back(f);
   };
   for (auto f : goals) mark(f);
+  std::size_t layer = layer_buckets_.size();
+  auto next_fact = [&](std::uint32_t& f) {
+    if (temporal_) {
+      if (heap_.empty()) return false;
+      std::pop_heap(heap_.begin(), heap_.end());
+      f = heap_.back().second;
+      heap_.pop_back();
+      return true;
+    }
+    while (layer > 0 && layer_buckets_[layer - 1].empty()) --layer;
+    if (layer == 0) return false;
+    f = layer_buckets_[layer - 1].back();
+    layer_buckets_[layer - 1].pop_back();
+    return true;
+  };
   int count = 0;
-  while (!heap_.empty()) {
-    std::pop_heap(heap_.begin(), heap_.end());
-    std::uint32_t f = heap_.back().second;
-    heap_.pop_back();
+  std::uint32_t f = 0;
+  while (next_fact(f)) {
     int u = choose_achiever(f);
     if (used_[u]) continue;
     used_[u] = true;

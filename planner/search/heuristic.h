@@ -101,10 +101,11 @@ class RelaxedPlanHeuristic {
   RadixQueue queue_;
   std::vector<bool> done_;
   std::vector<std::uint32_t> scratch_;
-  std::vector<double> unit_time_;                       // per unit; +inf unreached
-  std::vector<std::pair<double, std::uint32_t>> heap_;  // (time, fact), latest first
-  std::vector<double> load_;                            // per lock: work given to it in the relaxed plan
-  std::vector<bool> loaded_;                            // per action: its work is counted
+  std::vector<double> unit_time_;                          // per unit; +inf unreached
+  std::vector<std::pair<double, std::uint32_t>> heap_;     // (time, fact), latest first
+  std::vector<std::vector<std::uint32_t>> layer_buckets_;  // layered mode: facts to achieve, per layer
+  std::vector<double> load_;                               // per lock: work given to it in the relaxed plan
+  std::vector<bool> loaded_;                               // per action: its work is counted
   std::vector<bool> marked_, used_;
   double now_ = 0;
   double estimate_ = 0;

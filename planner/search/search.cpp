@@ -13,6 +13,7 @@
 
 #include "planner/formula.h"
 #include "planner/search/heuristic.h"
+#include "planner/search/symmetry.h"
 
 namespace restock::planner {
 
@@ -62,6 +63,7 @@ struct StepRecord {
   Kind kind;
   std::uint32_t action;                                 // action, or timed literal for Til
   std::uint32_t index;                                  // position in the plan
+  double time = 0;                                      // when it happens (set once, by schedule)
   std::int32_t start_index;                             // End: the index of its start
   double duration = 0;                                  // Start and End: the action's (shortest) duration
   double max_duration = 0;                              // End: the longest it may stretch to
@@ -73,6 +75,7 @@ struct StepRecord {
 struct Running {
   std::uint32_t action;
   std::uint32_t start_index;
+  double start_time;
   double duration;          // the shortest it may take
   double max_duration;      // the longest (the same when the duration is fixed at start)
   std::vector<bool> fired;  // end effect groups whose condition was judged at the start
@@ -84,8 +87,9 @@ struct Node {
   std::vector<double> fluents;
   std::vector<Running> open;
   std::uint32_t next_til = 0;
-  std::shared_ptr<const StepRecord> last;
-  std::vector<double> times;
+  std::shared_ptr<const StepRecord> last;  // the partial plan, latest step first (shared with ancestors)
+  std::uint32_t steps = 0;
+  ObjectSymmetry::Touched touched;  // interchangeable objects its partial plan mentions
   double makespan = 0;
   double now = 0;       // the time of its latest step
   double estimate = 0;  // when the plan through it might end: now + the heuristic's remaining time
@@ -113,7 +117,11 @@ std::uint64_t mix(std::uint64_t h, std::uint64_t v) {
 class Searcher {
  public:
   Searcher(const GroundTask& task, const SearchOptions& options)
-      : task_(task), options_(options), heuristic_(task, options.epsilon), start_time_(cpu_seconds()) {
+      : task_(task),
+        options_(options),
+        heuristic_(task, options.epsilon),
+        symmetry_(options.symmetry ? ObjectSymmetry(task) : ObjectSymmetry()),
+        start_time_(cpu_seconds()) {
     for (const auto& til : task.tils) {
       Snap s;
       s.writes = {til.atom};
@@ -128,6 +136,10 @@ class Searcher {
           ++n;
         }
     mean_snap_duration_ = n ? total / static_cast<double>(n) / 2.0 : 1.0;
+    for (const auto& g : symmetry_.groups()) {
+      ++stats_.symmetric_groups;
+      stats_.symmetric_objects += g.size();
+    }
   }
 
   SearchResult run();
@@ -172,6 +184,7 @@ class Searcher {
   const GroundTask& task_;
   SearchOptions options_;
   RelaxedPlanHeuristic heuristic_;
+  ObjectSymmetry symmetry_;
   double start_time_;
   std::vector<Snap> til_snaps_;  // the footprint of each timed literal
   double mean_snap_duration_ = 1;
@@ -215,6 +228,7 @@ Node Searcher::initial() {
   Node n;
   n.atoms = task_.init;
   n.fluents = task_.init_fluents;
+  n.touched = symmetry_.untouched();
   apply_axioms(task_, n.atoms, n.fluents);
   hash(n);
   return n;
@@ -232,13 +246,19 @@ std::vector<Searcher::SnapRef> Searcher::applicable(const Node& n) {
   for (std::uint32_t a = 0; a < task_.actions.size(); ++a) {
     const GroundAction& act = task_.actions[a];
     if (!act.durative) {
-      if (holds(act.start.condition, view)) out.push_back({StepRecord::Kind::Instant, a});
+      if (symmetry_.redundant(a, n.touched))
+        ++stats_.symmetric_pruned;
+      else if (holds(act.start.condition, view))
+        out.push_back({StepRecord::Kind::Instant, a});
       continue;
     }
-    auto it = std::lower_bound(n.open.begin(), n.open.end(), Running{a, 0, 0, 0, {}});
+    auto it = std::lower_bound(n.open.begin(), n.open.end(), Running{a, 0, 0, 0, 0, {}});
     if (it != n.open.end() && it->action == a) {
       StateView with_duration{n.atoms, n.fluents, it->duration};
       if (holds(act.end.condition, with_duration)) out.push_back({StepRecord::Kind::End, a});
+    } else if (symmetry_.redundant(a, n.touched)) {
+      // Of starts that differ only in which untouched interchangeable object they use, one.
+      ++stats_.symmetric_pruned;
     } else if (holds(act.start.condition, view)) {
       out.push_back({StepRecord::Kind::Start, a});
     }
@@ -247,14 +267,16 @@ std::vector<Searcher::SnapRef> Searcher::applicable(const Node& n) {
   return out;
 }
 
-// Gives the new step its ordering constraints and earliest time; false if the temporal network
-// has no solution.
+// Gives the new step its ordering constraints and earliest time, and appends it to the node's
+// partial plan (and updates the node's time); false if the temporal network has no solution.
 bool Searcher::schedule(Node& node, std::shared_ptr<StepRecord> rec, double fixed_time) {
   const double eps = options_.epsilon;
   // What each step reads and writes (timed literals have footprints of their own).
   const Snap& mine = *rec->snap;
   double t = 0;
+  double start_time = 0;
   for (const StepRecord* r = node.last.get(); r; r = r->prev.get()) {
+    if (static_cast<std::int32_t>(r->index) == rec->start_index) start_time = r->time;
     const Snap& theirs = *r->snap;
     bool interferes = intersects(mine.reads, theirs.writes) || intersects(mine.writes, theirs.reads) ||
                       intersects(mine.writes, theirs.writes) || intersects(mine.fluent_reads, theirs.fluent_writes) ||
@@ -262,12 +284,12 @@ bool Searcher::schedule(Node& node, std::shared_ptr<StepRecord> rec, double fixe
                       intersects(mine.fluent_writes, theirs.fluent_writes);
     if (interferes) {
       rec->preds.emplace_back(r->index, eps);
-      t = std::max(t, node.times[r->index] + eps);
+      t = std::max(t, r->time + eps);
     }
   }
   if (rec->kind == StepRecord::Kind::End) {
     rec->preds.emplace_back(static_cast<std::uint32_t>(rec->start_index), rec->duration);
-    t = std::max(t, node.times[rec->start_index] + rec->duration);
+    t = std::max(t, start_time + rec->duration);
   }
   if (rec->kind == StepRecord::Kind::Til) {
     if (t > fixed_time + 1e-9) return false;
@@ -275,53 +297,74 @@ bool Searcher::schedule(Node& node, std::shared_ptr<StepRecord> rec, double fixe
   } else {
     t = on_grid(t);
   }
-  node.times.push_back(t);
+  rec->time = t;
   rec->prev = node.last;
   node.last = rec;
-  if (rec->kind != StepRecord::Kind::End || t <= node.times[rec->start_index] + rec->max_duration + 1e-9) return true;
+  node.steps = rec->index + 1;
+  node.now = std::max(node.now, t);
+  if (rec->kind != StepRecord::Kind::End || t <= start_time + rec->max_duration + 1e-9) return true;
 
   // The end is later than its start allows: move the start (and what follows it) later until the
-  // network settles, or fail if it cannot.
-  std::vector<const StepRecord*> steps(node.times.size());
+  // network settles, or fail if it cannot. Steps are shared with other nodes, so the ones whose
+  // time changes, and every later one, are copied.
+  std::vector<const StepRecord*> steps(node.steps);
   for (const StepRecord* r = node.last.get(); r; r = r->prev.get()) steps[r->index] = r;
-  std::vector<double> lower(steps.size(), 0.0);
-  for (int round = 0; round < static_cast<int>(2 * steps.size() + 4); ++round) {
-    bool settled = true;
+  std::vector<double> times(steps.size()), lower(steps.size(), 0.0);
+  for (std::size_t i = 0; i < steps.size(); ++i) times[i] = steps[i]->time;
+  bool settled = false;
+  for (int round = 0; round < static_cast<int>(2 * steps.size() + 4) && !settled; ++round) {
+    settled = true;
     for (std::size_t i = 0; i < steps.size(); ++i) {
       double ti = lower[i];
-      for (const auto& [j, gap] : steps[i]->preds) ti = std::max(ti, node.times[j] + gap);
+      for (const auto& [j, gap] : steps[i]->preds) ti = std::max(ti, times[j] + gap);
       if (steps[i]->kind == StepRecord::Kind::Til) {
         if (ti > task_.tils[steps[i]->action].time + 1e-9) return false;
         ti = task_.tils[steps[i]->action].time;
       } else {
         ti = on_grid(ti);
       }
-      node.times[i] = ti;
+      times[i] = ti;
     }
     for (std::size_t i = 0; i < steps.size(); ++i) {
       const StepRecord* e = steps[i];
       if (e->kind != StepRecord::Kind::End) continue;
-      double latest_start = node.times[i] - e->max_duration;
-      if (node.times[e->start_index] < latest_start - 1e-9) {
+      double latest_start = times[i] - e->max_duration;
+      if (times[e->start_index] < latest_start - 1e-9) {
         lower[e->start_index] = std::max(lower[e->start_index], latest_start);
         settled = false;
       }
     }
-    if (settled) return true;
   }
-  return false;
+  if (!settled) return false;
+  std::size_t first = 0;
+  while (first < steps.size() && times[first] == steps[first]->time) ++first;
+  std::shared_ptr<const StepRecord> chain = first == 0 ? nullptr : node.last;
+  while (chain && chain->index >= first) chain = chain->prev;
+  for (std::size_t i = first; i < steps.size(); ++i) {
+    auto copy = std::make_shared<StepRecord>(*steps[i]);
+    copy->time = times[i];
+    copy->prev = chain;
+    chain = copy;
+  }
+  node.last = chain;
+  node.now = 0;
+  for (double ti : times) node.now = std::max(node.now, ti);
+  for (auto& r : node.open) r.start_time = times[r.start_index];
+  return true;
 }
 
 std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
   Node m;
   m.next_til = n.next_til;
-  m.times = n.times;
   m.last = n.last;
+  m.steps = n.steps;
+  m.touched = n.touched;
+  m.now = n.now;
   m.open = n.open;
   auto rec = std::make_shared<StepRecord>();
   rec->kind = ref.kind;
   rec->action = ref.id;
-  rec->index = static_cast<std::uint32_t>(n.times.size());
+  rec->index = n.steps;
   rec->start_index = -1;
   StateView before{n.atoms, n.fluents};
   m.atoms = n.atoms;
@@ -333,11 +376,13 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
     m.atoms[til.atom] = til.add;
     m.next_til = n.next_til + 1;
     fixed_time = til.time;
+    symmetry_.touch_til(ref.id, m.touched);
     rec->snap = &til_snaps_[ref.id];
   } else {
     const GroundAction& act = task_.actions[ref.id];
     const Snap* snap = ref.kind == StepRecord::Kind::End ? &act.end : &act.start;
     rec->snap = snap;
+    symmetry_.touch_action(ref.id, m.touched);
     double duration = 0, max_duration = 0;
     std::vector<bool> fired;
     if (ref.kind == StepRecord::Kind::Start) {
@@ -363,7 +408,7 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
       if (hi < duration - options_.epsilon) return std::nullopt;
       max_duration = act.fixed_duration ? duration : std::max(duration, hi);
     } else if (ref.kind == StepRecord::Kind::End) {
-      auto it = std::lower_bound(m.open.begin(), m.open.end(), Running{ref.id, 0, 0, 0, {}});
+      auto it = std::lower_bound(m.open.begin(), m.open.end(), Running{ref.id, 0, 0, 0, 0, {}});
       duration = it->duration;
       max_duration = it->max_duration;
       fired = it->fired;
@@ -404,7 +449,7 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
     for (auto a : adds) m.atoms[a] = true;
     for (const auto& [f, v] : assigned) m.fluents[f] = v;
     if (ref.kind == StepRecord::Kind::Start) {
-      Running r{ref.id, rec->index, duration, max_duration, {}};
+      Running r{ref.id, rec->index, 0, duration, max_duration, {}};
       // End effects whose condition is `at start` are decided now.
       for (std::size_t gi = 0; gi < act.end.effects.size(); ++gi) {
         const EffectGroup& g = act.end.effects[gi];
@@ -422,12 +467,12 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
     if (inv.kind != Formula::Kind::True && !holds(inv, StateView{m.atoms, m.fluents, r.duration})) return std::nullopt;
   }
   if (!schedule(m, rec, fixed_time)) return std::nullopt;
+  if (ref.kind == StepRecord::Kind::Start)
+    std::lower_bound(m.open.begin(), m.open.end(), Running{ref.id, 0, 0, 0, 0, {}})->start_time = rec->time;
   // The state's time is its latest step (scheduling may have moved earlier steps later); the
   // makespan also counts the ends of running actions.
-  m.now = 0;
-  for (double t : m.times) m.now = std::max(m.now, t);
   m.makespan = m.now;
-  for (const auto& r : m.open) m.makespan = std::max(m.makespan, m.times[r.start_index] + r.duration);
+  for (const auto& r : m.open) m.makespan = std::max(m.makespan, r.start_time + r.duration);
   hash(m);
   ++stats_.generated;
   return m;
@@ -437,25 +482,25 @@ int Searcher::evaluate(Node& n, std::vector<std::uint32_t>* helpful) {
   ++stats_.evaluated;
   // A running action ends its duration after its start.
   std::vector<RelaxedPlanHeuristic::RunningAction> open;
-  for (const auto& r : n.open) open.push_back({r.action, n.times[r.start_index] + r.duration - n.now});
+  for (const auto& r : n.open) open.push_back({r.action, r.start_time + r.duration - n.now});
   n.h = heuristic_.evaluate(n.atoms, n.fluents, open, n.next_til, n.now, helpful);
   n.estimate = n.now + heuristic_.remaining_time();
   return n.h;
 }
 
 Plan Searcher::extract(const Node& n) const {
-  std::vector<const StepRecord*> steps(n.times.size());
+  std::vector<const StepRecord*> steps(n.steps);
   for (const StepRecord* r = n.last.get(); r; r = r->prev.get()) steps[r->index] = r;
   // Durations as scheduled: an end may have stretched its action within its bounds.
   std::vector<double> actual(steps.size(), 0.0);
   for (const StepRecord* r : steps)
-    if (r->kind == StepRecord::Kind::End) actual[r->start_index] = n.times[r->index] - n.times[r->start_index];
+    if (r->kind == StepRecord::Kind::End) actual[r->start_index] = r->time - steps[r->start_index]->time;
   Plan plan;
   for (const StepRecord* r : steps) {
     if (r->kind == StepRecord::Kind::End || r->kind == StepRecord::Kind::Til) continue;
     const GroundAction& a = task_.actions[r->action];
     PlanStep s;
-    s.time = n.times[r->index];
+    s.time = r->time;
     s.action = a.name;
     s.args = a.args;
     s.duration = r->kind == StepRecord::Kind::Start ? actual[r->index] : 0;

@@ -20,6 +20,7 @@ struct SearchOptions {
   double time_limit_s = 10.0;  // seconds of CPU, including the improvement phase
   double epsilon = 0.001;
   bool anytime = true;      // keep improving makespan after the first plan
+  bool symmetry = true;     // expand one of the successors that differ by interchangeable objects
   double patience_s = 0.5;  // an improvement round gives up after max(this, 16 x first-plan time)
   std::function<void(const std::string&)> progress;  // progress lines (stderr), may be empty
   // False in a process that ends after the search (restock plan, run): the search's stores are left
@@ -32,6 +33,8 @@ struct SearchStats {
   double search_s = 0, first_plan_s = 0;
   std::size_t plans_found = 0;
   int initial_h = 0;
+  std::size_t symmetric_groups = 0, symmetric_objects = 0;  // interchangeable objects found
+  std::size_t symmetric_pruned = 0;                         // successors not generated for them
 };
 
 enum class SearchOutcome { Solved, Unsolvable, TimedOut };

@@ -1,0 +1,58 @@
+// Interchangeable objects, for pruning symmetric successors.
+//
+// Two objects of the same declared type are interchangeable when swapping them maps the task onto
+// itself: the initial state, the goal, the ground actions, the axioms and the timed literals (a
+// store's sixteen full bottles of milk). A node whose partial plan has touched neither of them is
+// then mapped onto itself as well, state and schedule alike, so of two successors that differ only
+// in which of the two they use, either one leads to the same plans up to renaming. The search
+// expands only the one using the first untouched object of its group: exact, nothing reachable
+// and no makespan is lost, and where many objects wait in the same situation (products on the
+// stock table) the branching falls from one successor per object to one per group.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "planner/task.h"
+
+namespace restock::planner {
+
+class ObjectSymmetry {
+ public:
+  ObjectSymmetry() = default;  // none
+  explicit ObjectSymmetry(const GroundTask& task);
+
+  /// Bitset over the objects that are in a group: which ones the partial plan has touched.
+  using Touched = std::vector<std::uint64_t>;
+
+  bool empty() const { return group_slots_.empty(); }
+  /// The groups of interchangeable objects found (each of two or more), by name.
+  std::vector<std::vector<std::string>> groups() const;
+
+  Touched untouched() const { return Touched((names_.size() + 63) / 64, 0); }
+  /// Marks the grouped objects an action (either snap) or a timed literal mentions.
+  void touch_action(std::uint32_t action, Touched& touched) const {
+    if (!empty()) touch(action_slots_[action], touched);
+  }
+  void touch_til(std::uint32_t til, Touched& touched) const {
+    if (!empty()) touch(til_slots_[til], touched);
+  }
+  /// Whether starting `action` is symmetric to starting one that uses an earlier untouched object of
+  /// the same group instead (that one is kept).
+  bool redundant(std::uint32_t action, const Touched& touched) const;
+
+ private:
+  static void touch(const std::vector<std::uint32_t>& slots, Touched& touched) {
+    for (auto s : slots) touched[s >> 6] |= 1ULL << (s & 63);
+  }
+  static bool is_touched(std::uint32_t slot, const Touched& touched) { return touched[slot >> 6] >> (slot & 63) & 1; }
+
+  std::vector<std::string> names_;                        // per slot
+  std::vector<std::uint32_t> group_of_;                   // per slot
+  std::vector<std::vector<std::uint32_t>> group_slots_;   // per group, in order
+  std::vector<std::vector<std::uint32_t>> action_slots_;  // per action: slots it mentions, sorted
+  std::vector<std::vector<std::uint32_t>> til_slots_;     // per timed literal
+};
+
+}  // namespace restock::planner
