@@ -563,11 +563,16 @@ std::optional<Node> Searcher::hill_climb() {
       // Only helpful snaps (those starting a relaxed plan), as FF's hill-climbing does; the
       // best-first fallback considers every snap. Ends of running actions and timed literals
       // always count: the relaxed plan may not need them yet, the real plan will.
+      // A start counts as helpful when a helpful one is the same up to interchangeable objects
+      // (the one kept of symmetric starts may not be the one the relaxed plan named).
+      std::unordered_set<std::uint64_t> helpful_keys;
+      for (auto id : help)
+        if (id % 2 == 0 && id / 2 < task_.actions.size())
+          helpful_keys.insert(symmetry_.orbit_key(id / 2, node->touched));
       snaps.erase(std::remove_if(snaps.begin(), snaps.end(),
                                  [&](const SnapRef& s) {
                                    if (s.kind == StepRecord::Kind::End || s.kind == StepRecord::Kind::Til) return false;
-                                   std::uint32_t id = 2 * s.id;
-                                   return std::find(help.begin(), help.end(), id) == help.end();
+                                   return !helpful_keys.count(symmetry_.orbit_key(s.id, node->touched));
                                  }),
                   snaps.end());
       for (const auto& s : snaps) {

@@ -360,6 +360,23 @@ ObjectSymmetry::ObjectSymmetry(const GroundTask& task) {
   }
   til_slots_.resize(task.tils.size());
   for (std::uint32_t k = 0; k < task.tils.size(); ++k) til_slots_[k] = atom_slots[task.tils[k].atom];
+  std::hash<std::string> hash;
+  action_name_.resize(task.actions.size());
+  action_args_.resize(task.actions.size());
+  for (std::uint32_t a = 0; a < task.actions.size(); ++a) {
+    action_name_[a] = hash(task.actions[a].name);
+    const auto& slots = action_slots_[a];
+    for (const auto& arg : task.actions[a].args) {
+      Arg out{hash(arg), -1};
+      auto it = slot_of.find(arg);
+      if (it != slot_of.end()) {
+        std::uint32_t g = group_of_[it->second];
+        auto same_group = std::count_if(slots.begin(), slots.end(), [&](std::uint32_t s) { return group_of_[s] == g; });
+        if (same_group == 1) out.slot = it->second;
+      }
+      action_args_[a].push_back(out);
+    }
+  }
 }
 
 std::vector<std::vector<std::string>> ObjectSymmetry::groups() const {
@@ -369,6 +386,17 @@ std::vector<std::vector<std::string>> ObjectSymmetry::groups() const {
     for (auto s : slots) out.back().push_back(names_[s]);
   }
   return out;
+}
+
+std::uint64_t ObjectSymmetry::orbit_key(std::uint32_t action, const Touched& touched) const {
+  if (group_slots_.empty()) return action;
+  auto mix = [](std::uint64_t h, std::uint64_t v) { return h ^ (v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2)); };
+  std::uint64_t key = action_name_[action];
+  for (const Arg& arg : action_args_[action]) {
+    bool stands_for_group = arg.slot >= 0 && !is_touched(static_cast<std::uint32_t>(arg.slot), touched);
+    key = mix(key, stands_for_group ? 0x51ed270b27a1f3c5ULL ^ group_of_[static_cast<std::size_t>(arg.slot)] : arg.code);
+  }
+  return key;
 }
 
 bool ObjectSymmetry::redundant(std::uint32_t action, const Touched& touched) const {

@@ -41,6 +41,9 @@ class ObjectSymmetry {
   /// Whether starting `action` is symmetric to starting one that uses an earlier untouched object of
   /// the same group instead (that one is kept).
   bool redundant(std::uint32_t action, const Touched& touched) const;
+  /// Equal for two actions exactly when they are the same up to untouched objects of a group (each
+  /// the only one of its group the action mentions): the same up to a symmetry of the node.
+  std::uint64_t orbit_key(std::uint32_t action, const Touched& touched) const;
 
  private:
   static void touch(const std::vector<std::uint32_t>& slots, Touched& touched) {
@@ -53,6 +56,12 @@ class ObjectSymmetry {
   std::vector<std::vector<std::uint32_t>> group_slots_;   // per group, in order
   std::vector<std::vector<std::uint32_t>> action_slots_;  // per action: slots it mentions, sorted
   std::vector<std::vector<std::uint32_t>> til_slots_;     // per timed literal
+  struct Arg {
+    std::uint64_t code;  // the object (its name's hash)
+    std::int64_t slot;   // its slot when it is grouped and the only one of its group the action mentions, else -1
+  };
+  std::vector<std::uint64_t> action_name_;     // per action: its name's hash
+  std::vector<std::vector<Arg>> action_args_;  // per action
 };
 
 }  // namespace restock::planner

@@ -140,6 +140,12 @@ TEST(Symmetry, OnlyTheFirstUntouchedObjectOfAGroupIsTried) {
   EXPECT_TRUE(s.redundant(action("(pick r2 a3 dock)"), after));
   EXPECT_FALSE(s.redundant(action("(move r2 dock shelf)"), after));
   EXPECT_FALSE(s.redundant(action("(drop r1 a1 shelf)"), after));
+  // Orbit keys: the same up to untouched objects of a group.
+  EXPECT_EQ(s.orbit_key(action("(pick r1 a2 dock)"), none), s.orbit_key(action("(pick r2 a3 dock)"), none));
+  EXPECT_NE(s.orbit_key(action("(pick r1 a2 dock)"), none), s.orbit_key(action("(move r1 dock shelf)"), none));
+  EXPECT_NE(s.orbit_key(action("(pick r1 a2 dock)"), none), s.orbit_key(action("(pick r1 a2 shelf)"), none));
+  EXPECT_NE(s.orbit_key(action("(pick r1 a1 dock)"), after), s.orbit_key(action("(pick r1 a2 dock)"), after));
+  EXPECT_EQ(s.orbit_key(action("(pick r2 a2 dock)"), after), s.orbit_key(action("(pick r2 a3 dock)"), after));
 }
 
 TEST(Symmetry, SearchWithPruningKeepsTheOptimalMakespanAndGeneratesLess) {
