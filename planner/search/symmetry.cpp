@@ -165,6 +165,61 @@ std::optional<std::string> canonical(const Formula& f, const AtomMap& atom, cons
 
 bool same_number(double a, double b) { return (std::isnan(a) && std::isnan(b)) || a == b; }
 
+// A ground action written out with its atoms and fluents renamed: its conditions, effects and
+// durations (where static facts and static fluents were folded in by the grounder).
+std::optional<std::string> action_text(const GroundAction& act, const AtomMap& atom, const AtomMap& fluent) {
+  std::string out = act.durative ? "D" : "I";
+  auto add = [&](const std::optional<std::string>& part) {
+    if (!part) return false;
+    out += *part + "|";
+    return true;
+  };
+  auto ids = [&](const std::vector<AtomId>& list) -> std::optional<std::string> {
+    std::vector<std::uint32_t> mapped;
+    for (auto a : list) {
+      auto m = atom(a);
+      if (!m) return std::nullopt;
+      mapped.push_back(*m);
+    }
+    std::sort(mapped.begin(), mapped.end());
+    std::string s;
+    for (auto m : mapped) s += std::to_string(m) + ",";
+    return s;
+  };
+  for (const Snap* snap : {&act.start, &act.end}) {
+    if (!add(canonical(snap->condition, atom, fluent))) return std::nullopt;
+    std::vector<std::string> groups;
+    for (const auto& g : snap->effects) {
+      auto cond = canonical(g.condition, atom, fluent);
+      auto adds = ids(g.add), dels = ids(g.del);
+      if (!cond || !adds || !dels) return std::nullopt;
+      std::string text = *cond + (g.condition_at_start ? "@s" : "") + "+" + *adds + "-" + *dels;
+      std::vector<std::string> numeric;
+      for (const auto& ne : g.numeric) {
+        auto f = fluent(ne.fluent);
+        auto v = canonical_term(ne.value, fluent);
+        if (!f || !v) return std::nullopt;
+        numeric.push_back(std::to_string(static_cast<int>(ne.kind)) + "f" + std::to_string(*f) + "=" + *v);
+      }
+      std::sort(numeric.begin(), numeric.end());
+      for (const auto& n : numeric) text += n + ";";
+      groups.push_back(std::move(text));
+    }
+    std::sort(groups.begin(), groups.end());
+    for (const auto& g : groups) out += g + "/";
+  }
+  if (!add(canonical(act.invariant, atom, fluent))) return std::nullopt;
+  std::vector<std::string> durations;
+  for (const auto& [op, term] : act.duration) {
+    auto t = canonical_term(term, fluent);
+    if (!t) return std::nullopt;
+    durations.push_back(std::to_string(static_cast<int>(op)) + *t);
+  }
+  std::sort(durations.begin(), durations.end());
+  for (const auto& d : durations) out += d + ";";
+  return out;
+}
+
 }  // namespace
 
 ObjectSymmetry::ObjectSymmetry(const GroundTask& task) {
@@ -182,8 +237,24 @@ ObjectSymmetry::ObjectSymmetry(const GroundTask& task) {
     mentions(names.atom(i), [&](const std::string& o) { atoms_of[o].push_back(i); });
   for (std::uint32_t i = 0; i < names.fluents(); ++i)
     mentions(names.fluent(i), [&](const std::string& o) { fluents_of[o].push_back(i); });
-  for (std::uint32_t i = 0; i < names.actions(); ++i)
-    mentions(names.action(i), [&](const std::string& o) { actions_of[o].push_back(i); });
+  // Actions by their arguments and by the objects of the atoms and fluents they read or write.
+  for (std::uint32_t i = 0; i < names.actions(); ++i) {
+    std::vector<std::string> objects;
+    auto collect = [&](const std::vector<std::string>& parts) {
+      mentions(parts, [&](const std::string& o) { objects.push_back(o); });
+    };
+    collect(names.action(i));
+    const GroundAction& act = task.actions[i];
+    for (const Snap* snap : {&act.start, &act.end}) {
+      for (const auto* atoms : {&snap->reads, &snap->writes})
+        for (auto f : *atoms) collect(names.atom(f));
+      for (const auto* fluents : {&snap->fluent_reads, &snap->fluent_writes})
+        for (auto f : *fluents) collect(names.fluent(f));
+    }
+    std::sort(objects.begin(), objects.end());
+    objects.erase(std::unique(objects.begin(), objects.end()), objects.end());
+    for (const auto& o : objects) actions_of[o].push_back(i);
+  }
   for (std::uint32_t k = 0; k < task.axioms.size(); ++k) {
     std::vector<AtomId> atoms{task.axioms[k].head};
     formula_atoms(task.axioms[k].body, atoms);
@@ -203,7 +274,8 @@ ObjectSymmetry::ObjectSymmetry(const GroundTask& task) {
   std::vector<bool> in_goal(names.atoms(), false);
   for (auto a : goal_atoms) in_goal[a] = true;
 
-  auto identity = [](std::uint32_t id) -> std::optional<std::uint32_t> { return id; };
+  AtomMap identity = [](std::uint32_t id) -> std::optional<std::uint32_t> { return id; };
+  std::size_t work_left = 200000;  // actions compared, over all checks
   const std::optional<std::string> goal_text = canonical(task.goal, identity, identity);
 
   // Whether swapping x and y maps the task onto itself.
@@ -224,8 +296,14 @@ ObjectSymmetry::ObjectSymmetry(const GroundTask& task) {
         auto g = fluent(f);
         if (!g || !same_number(task.init_fluents[*g], task.init_fluents[f])) return false;
       }
-      for (auto a : get(actions_of, *o))
-        if (!names.map_action(a, x, y)) return false;
+      // Every action that mentions x or y has an image that is the same action renamed.
+      for (auto a : get(actions_of, *o)) {
+        auto b = names.map_action(a, x, y);
+        if (!b || work_left == 0) return false;
+        --work_left;
+        auto image = action_text(task.actions[a], atom, fluent);
+        if (!image || *image != action_text(task.actions[*b], identity, identity)) return false;
+      }
     }
     // The goal, the axioms and the timed literals that mention x or y, as multisets.
     if (!goal_text) return false;

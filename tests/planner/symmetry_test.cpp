@@ -119,6 +119,36 @@ TEST(Symmetry, ATimedLiteralOnOneObjectSetsItApart) {
   EXPECT_EQ(sorted_groups(ObjectSymmetry(t.task)), (Groups{{"a2", "a3"}}));
 }
 
+TEST(Symmetry, AStaticDurationSetsAnObjectApart) {
+  // The grounder folds static fluents into the actions: the comparison of actions sees them.
+  const char* domain = R"(
+(define (domain weigh)
+  (:requirements :strips :typing :durative-actions :fluents)
+  (:types item)
+  (:predicates (waiting ?i - item) (weighed ?i - item))
+  (:functions (mass ?i - item))
+  (:durative-action weigh
+    :parameters (?i - item)
+    :duration (= ?duration (mass ?i))
+    :condition (at start (waiting ?i))
+    :effect (and (at start (not (waiting ?i))) (at end (weighed ?i)))))
+)";
+  reasoner::Diagnostics diag;
+  pddl::Domain d;
+  pddl::Problem p;
+  ASSERT_TRUE(pddl::parse_domain_string(domain, "weigh.pddl", d, diag) &&
+              pddl::parse_problem_string("(define (problem w) (:domain weigh) (:objects a1 a2 a3 - item)\n"
+                                         "(:init (waiting a1) (waiting a2) (waiting a3) (= (mass a1) 2)\n"
+                                         "       (= (mass a2) 3) (= (mass a3) 2))\n"
+                                         "(:goal (and (weighed a1) (weighed a2) (weighed a3))))",
+                                         "w.pddl", p, diag) &&
+              pddl::check_domain(d, diag) && pddl::check_problem(d, p, diag))
+      << diag.format_all(false);
+  auto task = ground(d, p, diag);
+  ASSERT_TRUE(task.has_value()) << diag.format_all(false);
+  EXPECT_EQ(sorted_groups(ObjectSymmetry(*task)), (Groups{{"a1", "a3"}}));
+}
+
 TEST(Symmetry, OnlyTheFirstUntouchedObjectOfAGroupIsTried) {
   Loaded t = load(problem(2, 3));
   ObjectSymmetry s(t.task);
