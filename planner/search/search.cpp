@@ -119,9 +119,9 @@ class Searcher {
   Searcher(const GroundTask& task, const SearchOptions& options)
       : task_(task),
         options_(options),
+        start_time_(cpu_seconds()),
         heuristic_(task, options.epsilon),
-        symmetry_(options.symmetry ? ObjectSymmetry(task) : ObjectSymmetry()),
-        start_time_(cpu_seconds()) {
+        symmetry_(options.symmetry ? ObjectSymmetry(task) : ObjectSymmetry()) {
     for (const auto& til : task.tils) {
       Snap s;
       s.writes = {til.atom};
@@ -183,9 +183,9 @@ class Searcher {
 
   const GroundTask& task_;
   SearchOptions options_;
+  double start_time_;  // before the heuristic's and the symmetries' set-up, which count as search time
   RelaxedPlanHeuristic heuristic_;
   ObjectSymmetry symmetry_;
-  double start_time_;
   std::vector<Snap> til_snaps_;  // the footprint of each timed literal
   double mean_snap_duration_ = 1;
   SearchStats stats_;
