@@ -26,7 +26,7 @@ using Runner = std::function<int()>;
 namespace restock::planner {
 struct Solution;
 struct SearchOptions;
-}
+}  // namespace restock::planner
 
 namespace restock::queries {
 

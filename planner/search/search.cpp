@@ -169,7 +169,7 @@ class Searcher {
 
   Node initial();
   std::optional<Node> apply(const Node& n, SnapRef ref);
-  bool schedule(Node& node, std::shared_ptr<StepRecord> rec, double fixed_time);
+  bool schedule(Node& node, std::shared_ptr<StepRecord> rec, double fixed_time, double start_time);
   std::vector<SnapRef> applicable(const Node& n);
   bool is_goal(const Node& n) const;
   int evaluate(Node& n, std::vector<std::uint32_t>* helpful);
@@ -269,14 +269,13 @@ std::vector<Searcher::SnapRef> Searcher::applicable(const Node& n) {
 
 // Gives the new step its ordering constraints and earliest time, and appends it to the node's
 // partial plan (and updates the node's time); false if the temporal network has no solution.
-bool Searcher::schedule(Node& node, std::shared_ptr<StepRecord> rec, double fixed_time) {
+// `fixed_time`: a timed literal's time; `start_time`: an end's start.
+bool Searcher::schedule(Node& node, std::shared_ptr<StepRecord> rec, double fixed_time, double start_time) {
   const double eps = options_.epsilon;
   // What each step reads and writes (timed literals have footprints of their own).
   const Snap& mine = *rec->snap;
   double t = 0;
-  double start_time = 0;
   for (const StepRecord* r = node.last.get(); r; r = r->prev.get()) {
-    if (static_cast<std::int32_t>(r->index) == rec->start_index) start_time = r->time;
     const Snap& theirs = *r->snap;
     bool interferes = intersects(mine.reads, theirs.writes) || intersects(mine.writes, theirs.reads) ||
                       intersects(mine.writes, theirs.writes) || intersects(mine.fluent_reads, theirs.fluent_writes) ||
@@ -369,7 +368,7 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
   StateView before{n.atoms, n.fluents};
   m.atoms = n.atoms;
   m.fluents = n.fluents;
-  double fixed_time = 0;
+  double fixed_time = 0, start_time = 0;
 
   if (ref.kind == StepRecord::Kind::Til) {
     const TimedLiteral& til = task_.tils[ref.id];
@@ -412,6 +411,7 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
       duration = it->duration;
       max_duration = it->max_duration;
       fired = it->fired;
+      start_time = it->start_time;
       rec->start_index = static_cast<std::int32_t>(it->start_index);
       m.open.erase(it);
     }
@@ -466,7 +466,7 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
     const Formula& inv = task_.actions[r.action].invariant;
     if (inv.kind != Formula::Kind::True && !holds(inv, StateView{m.atoms, m.fluents, r.duration})) return std::nullopt;
   }
-  if (!schedule(m, rec, fixed_time)) return std::nullopt;
+  if (!schedule(m, rec, fixed_time, start_time)) return std::nullopt;
   if (ref.kind == StepRecord::Kind::Start)
     std::lower_bound(m.open.begin(), m.open.end(), Running{ref.id, 0, 0, 0, 0, {}})->start_time = rec->time;
   // The state's time is its latest step (scheduling may have moved earlier steps later); the

@@ -53,10 +53,10 @@ struct Loaded {
   GroundTask task;
 };
 
-Loaded load(const std::string& problem_text) {
+Loaded load(const std::string& problem_text, const char* domain_text = kCarry) {
   Loaded t;
   reasoner::Diagnostics diag;
-  bool ok = pddl::parse_domain_string(kCarry, "carry.pddl", t.domain, diag) &&
+  bool ok = pddl::parse_domain_string(domain_text, "domain.pddl", t.domain, diag) &&
             pddl::parse_problem_string(problem_text, "problem.pddl", t.problem, diag) &&
             pddl::check_domain(t.domain, diag) && pddl::check_problem(t.domain, t.problem, diag);
   EXPECT_TRUE(ok) << diag.format_all(false);
@@ -133,20 +133,12 @@ TEST(Symmetry, AStaticDurationSetsAnObjectApart) {
     :condition (at start (waiting ?i))
     :effect (and (at start (not (waiting ?i))) (at end (weighed ?i)))))
 )";
-  reasoner::Diagnostics diag;
-  pddl::Domain d;
-  pddl::Problem p;
-  ASSERT_TRUE(pddl::parse_domain_string(domain, "weigh.pddl", d, diag) &&
-              pddl::parse_problem_string("(define (problem w) (:domain weigh) (:objects a1 a2 a3 - item)\n"
-                                         "(:init (waiting a1) (waiting a2) (waiting a3) (= (mass a1) 2)\n"
-                                         "       (= (mass a2) 3) (= (mass a3) 2))\n"
-                                         "(:goal (and (weighed a1) (weighed a2) (weighed a3))))",
-                                         "w.pddl", p, diag) &&
-              pddl::check_domain(d, diag) && pddl::check_problem(d, p, diag))
-      << diag.format_all(false);
-  auto task = ground(d, p, diag);
-  ASSERT_TRUE(task.has_value()) << diag.format_all(false);
-  EXPECT_EQ(sorted_groups(ObjectSymmetry(*task)), (Groups{{"a1", "a3"}}));
+  Loaded t = load(
+      "(define (problem w) (:domain weigh) (:objects a1 a2 a3 - item)\n"
+      "(:init (waiting a1) (waiting a2) (waiting a3) (= (mass a1) 2) (= (mass a2) 3) (= (mass a3) 2))\n"
+      "(:goal (and (weighed a1) (weighed a2) (weighed a3))))",
+      domain);
+  EXPECT_EQ(sorted_groups(ObjectSymmetry(t.task)), (Groups{{"a1", "a3"}}));
 }
 
 TEST(Symmetry, OnlyTheFirstUntouchedObjectOfAGroupIsTried) {
