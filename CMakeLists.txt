@@ -27,6 +27,7 @@ find_package(CLI11 REQUIRED)
 
 add_subdirectory(reasoner)
 add_subdirectory(planner)
+add_subdirectory(simulator)
 add_subdirectory(queries)
 
 if(RESTOCK_TESTS)

@@ -131,10 +131,22 @@ std::optional<KbProblem> problem_from_store(knowledge::Store& store, const std::
       pd << " - product";
     }
     pd << ")\n  (:init";
-    for (const auto& r : world.robots) pd << "\n    (robot-at " << r.name << " " << r.start << ")";
+    // The state as the knowledge base has it now: where robots stand, what they hold, where
+    // products rest (at the start: every product on its delivery slot).
+    for (const auto& r : e.text_tuples("now_robot_at")) pd << "\n    (robot-at " << r[0] << " " << r[1] << ")";
+    for (const auto& r : e.text_tuples("now_held"))
+      pd << "\n    (holding " << r[0] << " " << r[1] << ") (loaded " << r[0] << ")";
     for (const auto& t : world.tables) pd << "\n    (table-at " << t.name << " " << t.waypoint << ")";
-    for (const auto& r : e.text_tuples("initially_on")) pd << "\n    (on " << r[0] << " " << r[1] << ")";
+    std::set<std::string> resting;
+    for (const auto& r : e.text_tuples("now_on"))
+      if (resting.insert(r[0]).second) pd << "\n    (on " << r[0] << " " << r[1] << ")";
+    for (const auto& r : e.text_tuples("placed_at")) pd << "\n    (placed " << r[0] << ")";
     for (const auto& g : goals) pd << "\n    (store-in " << g.product << " " << g.table << ")";
+    for (const auto& r : e.text_tuples("free_slots")) pd << "\n    (= (free-slots " << r[0] << ") " << r[1] << ")";
+    for (const auto& r : e.text_tuples("pick_time")) pd << "\n    (= (pick-time) " << r[0] << ")";
+    for (const auto& r : e.text_tuples("place_time")) pd << "\n    (= (place-time) " << r[0] << ")";
+    for (const auto& r : e.text_tuples("travel_time"))
+      pd << "\n    (= (travel-time " << r[0] << " " << r[1] << ") " << r[2] << ")";
     pd << ")\n  (:goal (and";
     for (const auto& g : goals) {
       pd << "\n    (on " << g.product << " " << g.table << ")";

@@ -18,6 +18,14 @@ if(PLANNER_TEST_SOURCES)
   gtest_discover_tests(planner_tests DISCOVERY_TIMEOUT 60)
 endif()
 
+file(GLOB SIMULATOR_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/simulator/*_test.cpp)
+if(SIMULATOR_TEST_SOURCES)
+  add_executable(simulator_tests ${SIMULATOR_TEST_SOURCES})
+  target_link_libraries(simulator_tests PRIVATE restock_simulator GTest::gtest GTest::gtest_main restock_warnings)
+  target_compile_definitions(simulator_tests PRIVATE RESTOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(simulator_tests DISCOVERY_TIMEOUT 120)
+endif()
+
 # Regression tests on derived facts: one ctest case per folder under regression/.
 file(GLOB REGRESSION_CASES LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/regression/*)
 foreach(case ${REGRESSION_CASES})

@@ -100,6 +100,18 @@ class YamlReader {
     }
   }
 
+  /// An optional number that must be positive; `out` keeps its default when absent.
+  bool positive(const YAML::Node& map, const char* key, double& out, const std::string& what) {
+    double v = out;
+    if (!number(map, key, v, false, what)) return false;
+    if (v <= 0) {
+      error(map[key], std::string("'") + key + "' of " + what + " must be positive");
+      return false;
+    }
+    out = v;
+    return true;
+  }
+
   std::vector<std::string> names(const YAML::Node& n, const std::string& what) {
     std::vector<std::string> out;
     if (!n) return out;
@@ -159,6 +171,81 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
+/// The world's geometry: sizes, the robot and its motion limits, and where each table's top is.
+void read_geometry(YamlReader& y, const YAML::Node& doc, const std::string& path, World& w) {
+  Geometry& g = w.geometry;
+  if (YAML::Node n = doc["geometry"]) {
+    if (!n.IsMap()) {
+      y.error(n, "'geometry' must be a map {product_size, tag_size, slot_gap, table_offset}");
+    } else {
+      y.only_keys(n, {"product_size", "tag_size", "slot_gap", "table_offset"}, "'geometry'");
+      y.positive(n, "product_size", g.product_size_m, "'geometry'");
+      y.positive(n, "tag_size", g.tag_size_m, "'geometry'");
+      y.positive(n, "slot_gap", g.slot_gap_m, "'geometry'");
+      y.positive(n, "table_offset", g.table_offset_m, "'geometry'");
+      if (g.tag_size_m > g.product_size_m)
+        y.error(n, "the tag (" + std::to_string(g.tag_size_m) + " m) is larger than the product's face (" +
+                       std::to_string(g.product_size_m) + " m)");
+    }
+  }
+  // The arm's phases: the shipped robot's controller timing unless the world says otherwise.
+  g.arm_phases = {{"pick", "approach", 1.5}, {"pick", "descend", 1.0}, {"pick", "grip", 0.5},
+                  {"pick", "lift", 1.0},     {"pick", "weigh", 0.5},   {"pick", "retract", 1.5},
+                  {"place", "approach", 1.5}, {"place", "descend", 1.0}, {"place", "release", 0.5},
+                  {"place", "retract", 1.5}};
+  if (YAML::Node n = doc["robot_model"]) {
+    if (!n.IsMap()) {
+      y.error(n, "'robot_model' must be a map {file, base_speed, base_acceleration, base_turn_rate, arm_phases}");
+    } else {
+      y.only_keys(n, {"file", "base_speed", "base_acceleration", "base_turn_rate", "arm_phases"}, "'robot_model'");
+      if (y.text(n, "file", g.robot_file, false, "'robot_model'") && !g.robot_file.empty())
+        g.robot_file = (fs::path(path).parent_path() / g.robot_file).lexically_normal().string();
+      y.positive(n, "base_speed", g.base_speed_mps, "'robot_model'");
+      y.positive(n, "base_acceleration", g.base_acceleration_mps2, "'robot_model'");
+      y.positive(n, "base_turn_rate", g.base_turn_rate_radps, "'robot_model'");
+      if (YAML::Node phases = n["arm_phases"]) {
+        if (!phases.IsMap()) {
+          y.error(phases, "'arm_phases' must be a map {pick: {phase: seconds, ...}, place: {...}}");
+        } else {
+          y.only_keys(phases, {"pick", "place"}, "'arm_phases'");
+          for (const char* action : {"pick", "place"}) {
+            YAML::Node a = phases[action];
+            if (!a) continue;
+            if (!a.IsMap()) {
+              y.error(a, std::string("'") + action + "' of 'arm_phases' must be a map from phase to seconds");
+              continue;
+            }
+            const auto& known = std::string(action) == "pick"
+                                    ? std::vector<std::string>{"approach", "descend", "grip", "lift", "weigh", "retract"}
+                                    : std::vector<std::string>{"approach", "descend", "release", "retract"};
+            for (const auto& kv : a) {
+              std::string phase = kv.first.as<std::string>();
+              if (std::find(known.begin(), known.end(), phase) == known.end()) {
+                std::string list;
+                for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+                y.error(kv.first, "unknown phase '" + phase + "' of '" + action + "' (expected " + list + ")");
+                continue;
+              }
+              double seconds = 0;
+              if (!y.positive(a, phase.c_str(), seconds, std::string("'") + action + "' of 'arm_phases'")) continue;
+              for (auto& p : g.arm_phases)
+                if (p.action == action && p.phase == phase) p.seconds = seconds;
+            }
+          }
+        }
+      }
+    }
+  }
+  for (auto& t : w.tables) {
+    if (t.pose_given) continue;
+    const Waypoint* at = w.waypoint(t.waypoint);
+    if (!at) continue;
+    t.x_m = at->x_m + g.table_offset_m * std::cos(at->yaw_rad);
+    t.y_m = at->y_m + g.table_offset_m * std::sin(at->yaw_rad);
+    t.yaw_rad = at->yaw_rad;
+  }
+}
+
 }  // namespace
 
 std::optional<World> load_world(const std::string& path, Diagnostics& diag) {
@@ -171,7 +258,8 @@ std::optional<World> load_world(const std::string& path, Diagnostics& diag) {
     y.error(*doc, "a world description is a map with waypoints, tables, robots and delivery_table");
     return std::nullopt;
   }
-  y.only_keys(*doc, {"waypoints", "tables", "robots", "delivery_table"}, "the world description");
+  y.only_keys(*doc, {"waypoints", "tables", "robots", "delivery_table", "geometry", "robot_model"},
+              "the world description");
   YAML::Node wps = (*doc)["waypoints"];
   if (!wps || !wps.IsMap()) {
     y.error(wps ? wps : *doc, "the world needs 'waypoints': a map from waypoint name to {x, y, yaw}");
@@ -202,12 +290,26 @@ std::optional<World> load_world(const std::string& path, Diagnostics& diag) {
         y.error(t, "a table must be a map {name, kind, waypoint, label}");
         continue;
       }
-      y.only_keys(t, {"name", "kind", "waypoint", "label"}, "a table");
+      y.only_keys(t, {"name", "kind", "waypoint", "label", "depth", "width", "height", "pose"}, "a table");
       if (!y.text(t, "name", table.name, true, "a table")) continue;
       std::string what = "table '" + table.name + "'";
       y.text(t, "kind", table.kind, true, what);
       y.text(t, "waypoint", table.waypoint, true, what);
       if (!y.text(t, "label", table.label, false, what)) table.label = table.name;
+      y.positive(t, "depth", table.depth_m, what);
+      y.positive(t, "width", table.width_m, what);
+      y.positive(t, "height", table.height_m, what);
+      if (YAML::Node pose = t["pose"]) {
+        if (!pose.IsMap()) {
+          y.error(pose, "'pose' of " + what + " must be a map {x, y, yaw}");
+        } else {
+          y.only_keys(pose, {"x", "y", "yaw"}, "the pose of " + what);
+          y.number(pose, "x", table.x_m, true, "the pose of " + what);
+          y.number(pose, "y", table.y_m, true, "the pose of " + what);
+          y.number(pose, "yaw", table.yaw_rad, false, "the pose of " + what);
+          table.pose_given = true;
+        }
+      }
       if (!names.insert(table.name).second) y.error(t["name"], "table '" + table.name + "' is described twice");
       if (!table.waypoint.empty() && !w.waypoint(table.waypoint))
         y.error(t["waypoint"], what + " stands at unknown waypoint '" + table.waypoint + "'");
@@ -247,6 +349,7 @@ std::optional<World> load_world(const std::string& path, Diagnostics& diag) {
     else
       y.error(*doc, "the world needs 'delivery_table': where delivered products stand (no single stock table)");
   }
+  read_geometry(y, *doc, path, w);
   if (!y.ok) return std::nullopt;
   return w;
 }
@@ -431,11 +534,26 @@ std::unique_ptr<Store> Store::open(const std::string& dir_or_manifest, Diagnosti
     if (!engine.add_fact(rel, fields, origin)) ok = false;
   };
   std::string world_origin = "world " + display_path(world_file);
-  for (const auto& w : store->world_.waypoints) add("waypoint", {w.name}, world_origin);
+  auto real = [](double v) {
+    char text[64];
+    std::snprintf(text, sizeof text, "%.9g", v);
+    return std::string(text);
+  };
+  const Geometry& g = store->world_.geometry;
+  for (const auto& w : store->world_.waypoints) {
+    add("waypoint", {w.name}, world_origin);
+    add("waypoint_pose", {w.name, real(w.x_m), real(w.y_m), real(w.yaw_rad)}, world_origin);
+  }
   for (const auto& t : store->world_.tables) {
     add("table", {t.name, t.kind, t.waypoint}, world_origin);
     add("table_label", {t.name, t.label}, world_origin);
+    add("table_top", {t.name, real(t.depth_m), real(t.width_m), real(t.height_m)}, world_origin);
   }
+  add("product_size", {real(g.product_size_m)}, world_origin);
+  add("slot_gap", {real(g.slot_gap_m)}, world_origin);
+  add("base_limits", {real(g.base_speed_mps), real(g.base_acceleration_mps2), real(g.base_turn_rate_radps)},
+      world_origin);
+  for (const auto& p : g.arm_phases) add("arm_phase", {p.action, p.phase, real(p.seconds)}, world_origin);
   for (const auto& r : store->world_.robots) {
     add("robot", {r.name}, world_origin);
     add("robot_start", {r.name, r.start}, world_origin);

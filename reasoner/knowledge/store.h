@@ -18,12 +18,37 @@ struct Waypoint {
   double x_m = 0, y_m = 0, yaw_rad = 0;
 };
 
+/// A table: what kind it is, where the robot stands to reach it, and its top (metres, radians).
+/// The top's frame: centre of the top surface's footprint at the floor, x along `depth_m` (away
+/// from the waypoint by default), y along `width_m`; the top surface is at `height_m`.
 struct Table {
   std::string name, kind, waypoint, label;
+  double x_m = 0, y_m = 0, yaw_rad = 0;
+  double depth_m = 0.4, width_m = 0.8, height_m = 0.72;
+  bool pose_given = false;  // false: the top stands `table_offset_m` ahead of its waypoint
 };
 
 struct Robot {
   std::string name, start;
+};
+
+/// Timing of one phase of the arm's pick or place motion (seconds); the simulator's controller
+/// follows exactly these phases, and the rules sum them into the actions' durations.
+struct ArmPhase {
+  std::string action, phase;
+  double seconds = 0;
+};
+
+/// What the simulator needs beyond the knowledge base's names: sizes, the robot file and its
+/// motion limits. Every field has a default, so a world without geometry still loads.
+struct Geometry {
+  double product_size_m = 0.06;  // edge of a product cube
+  double tag_size_m = 0.045;     // edge of the AprilTag on each face (black border included)
+  double slot_gap_m = 0.04;      // free space between neighbouring slots on a table top
+  double table_offset_m = 0.65;  // a table's centre ahead of its waypoint, when its pose is not given
+  std::string robot_file;        // URDF (absolute path after loading; empty: the shipped robot)
+  double base_speed_mps = 0.5, base_acceleration_mps2 = 0.5, base_turn_rate_radps = 1.0;
+  std::vector<ArmPhase> arm_phases;
 };
 
 /// The world description: the single source of truth for tables, waypoints and robots.
@@ -33,6 +58,7 @@ struct World {
   std::vector<Table> tables;
   std::vector<Robot> robots;
   std::string delivery_table;
+  Geometry geometry;
   const Table* table(const std::string& name) const;
   const Waypoint* waypoint(const std::string& name) const;
 };

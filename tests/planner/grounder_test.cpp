@@ -54,6 +54,8 @@ std::string read_text(const std::string& path) {
 }
 
 std::string domains_dir() { return std::string(RESTOCK_SOURCE_DIR) + "/planner/domains/"; }
+// restock's clean domain with fixed durations, as the search tests reason about exact makespans.
+std::string fixtures_dir() { return std::string(RESTOCK_SOURCE_DIR) + "/tests/planner/fixtures/fixed-durations-"; }
 
 // --- rendering ground structures, so that tests can compare them as text ----------------------
 
@@ -809,7 +811,7 @@ TEST(Grounder, RelaxedProgramRunsOnTheReasoner) {
 }
 
 TEST(Grounder, RestockDomainGroundsTheReachableMovesPicksAndPlaces) {
-  Loaded t = load(read_text(domains_dir() + "restock.pddl"), read_text(domains_dir() + "restock-problem.pddl"));
+  Loaded t = load(read_text(fixtures_dir() + "restock.pddl"), read_text(fixtures_dir() + "restock-problem.pddl"));
   reasoner::Diagnostics diag;
   GroundingStats stats;
   auto task = ground(t.domain, t.problem, diag, &stats);

@@ -57,6 +57,8 @@ std::string read_text(const std::string& path) {
 }
 
 std::string domains_dir() { return std::string(RESTOCK_SOURCE_DIR) + "/planner/domains/"; }
+// restock's clean domain with fixed durations, as the search tests reason about exact makespans.
+std::string fixtures_dir() { return std::string(RESTOCK_SOURCE_DIR) + "/tests/planner/fixtures/fixed-durations-"; }
 
 SearchOptions first_plan(double time_limit = 5.0) {
   SearchOptions o;
@@ -834,6 +836,9 @@ TEST(Search, LargerEpsilonSeparatesByThatMuch) {
 Problem load_files(const std::string& domain, const std::string& problem) {
   return load(read_text(domains_dir() + domain), read_text(domains_dir() + problem));
 }
+Problem load_fixtures(const std::string& domain, const std::string& problem) {
+  return load(read_text(fixtures_dir() + domain), read_text(fixtures_dir() + problem));
+}
 
 /// One move-pick-move-place chain per product: each product is picked once and placed once, the
 /// place after the pick, and the robot moves before each.
@@ -866,7 +871,7 @@ void ExpectOneChainPerProduct(const Plan& plan, const std::set<std::string>& pla
 }
 
 TEST(SearchRestock, OneRobotPlanHasOneChainPerProduct) {
-  Problem t = load_files("restock.pddl", "restock-problem.pddl");
+  Problem t = load_fixtures("restock.pddl", "restock-problem.pddl");
   ASSERT_TRUE(t.ok);
   SearchResult r = search(t.task, first_plan());
   ASSERT_TRUE(ValidPlan(t, r));
@@ -896,7 +901,7 @@ TEST(SearchRestock, PopfStyleDomainPlanHasOneChainPerProduct) {
 }
 
 TEST(SearchRestock, TwoRobotsFirstPlanSpreadsTheWorkAndOverlaps) {
-  Problem t = load_files("restock.pddl", "restock-problem-2robots.pddl");
+  Problem t = load_fixtures("restock.pddl", "restock-problem-2robots.pddl");
   ASSERT_TRUE(t.ok);
   // The relaxed plan weighs each robot's load (a robot's position is a state variable its actions
   // hold): the first plan already gives both robots chains, and ends before one robot alone would.
@@ -945,7 +950,7 @@ std::string two_robot_store(int products) {
 }
 
 TEST(SearchRestock, AnytimeShortensTheFirstPlan) {
-  Problem t = load(read_text(domains_dir() + "restock.pddl"), two_robot_store(16));
+  Problem t = load(read_text(fixtures_dir() + "restock.pddl"), two_robot_store(16));
   ASSERT_TRUE(t.ok);
   SearchResult first = search(t.task, first_plan());
   ASSERT_TRUE(ValidPlan(t, first));
@@ -961,7 +966,7 @@ TEST(SearchRestock, AnytimeShortensTheFirstPlan) {
 }
 
 TEST(SearchRestock, TimeLimitDuringImprovementKeepsTheBestPlanSoFar) {
-  Problem t = load_files("restock.pddl", "restock-problem-2robots.pddl");
+  Problem t = load_fixtures("restock.pddl", "restock-problem-2robots.pddl");
   ASSERT_TRUE(t.ok);
   SearchOptions o;
   o.anytime = true;
@@ -976,6 +981,50 @@ TEST(SearchRestock, TimeLimitDuringImprovementKeepsTheBestPlanSoFar) {
   ASSERT_TRUE(ValidPlan(t, r));
   ExpectOneChainPerProduct(r.plan, {"place"});
   EXPECT_LE(r.makespan, 120.015 + 1e-9);
+}
+
+
+// The shipped domain takes its durations and table capacities from numeric fluents the
+// knowledge base writes: a valid plan places every product, and no schedule is shorter than the
+// robot's one unavoidable chain per product (pick 6 + place 4.5 each, and some move between).
+TEST(SearchRestock, ShippedDomainPlansWithDerivedDurationsAndSlots) {
+  Problem t = load_files("restock.pddl", "restock-problem.pddl");
+  ASSERT_TRUE(t.ok);
+  SearchResult r = search(t.task, first_plan());
+  ASSERT_TRUE(ValidPlan(t, r));
+  auto count = count_by_name(r.plan);
+  EXPECT_EQ(count["pick"], 4);
+  EXPECT_EQ(count["place"], 4);
+  for (const auto& s : r.plan.steps) {
+    if (s.action == "pick") EXPECT_NEAR(s.duration, 6.0, 1e-9);
+    if (s.action == "place") EXPECT_NEAR(s.duration, 4.5, 1e-9);
+  }
+  EXPECT_GT(r.makespan, 4 * (6.0 + 4.5 + 4.6));
+}
+
+// A table with one free slot takes one product: the second product for it has no plan.
+TEST(SearchRestock, FreeSlotsLimitWhatATableTakes) {
+  std::string domain = read_text(domains_dir() + "restock.pddl");
+  std::string problem =
+      "(define (problem full) (:domain restock)\n"
+      "  (:objects r - robot w1 w2 - waypoint a b - table p q - product)\n"
+      "  (:init (robot-at r w1) (table-at a w1) (table-at b w2) (on p a) (on q a)\n"
+      "         (store-in p b) (store-in q b) (= (pick-time) 1) (= (place-time) 1)\n"
+      "         (= (free-slots a) 0) (= (free-slots b) SLOTS)\n"
+      "         (= (travel-time w1 w2) 2) (= (travel-time w2 w1) 2) (= (travel-time w1 w1) 0.1)\n"
+      "         (= (travel-time w2 w2) 0.1))\n"
+      "  (:goal (and (on p b) (on q b))))\n";
+  auto with = [&](const std::string& slots) {
+    std::string text = problem;
+    text.replace(text.find("SLOTS"), 5, slots);
+    return load(domain, text);
+  };
+  Problem two = with("2");
+  ASSERT_TRUE(two.ok);
+  ASSERT_TRUE(ValidPlan(two, search(two.task, first_plan())));
+  Problem one = with("1");
+  ASSERT_TRUE(one.ok);
+  EXPECT_EQ(search(one.task, first_plan()).outcome, SearchOutcome::Unsolvable);
 }
 
 }  // namespace

@@ -1,0 +1,24 @@
+# The robot in simulation: one library, sub-folders by stage (model, world, control, dispatch,
+# report), each with a small public header. Depends on the reasoner and the planner only.
+find_package(Simbody REQUIRED)
+find_package(urdfdom REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(yaml-cpp REQUIRED)
+find_package(fmt REQUIRED)
+
+# Debian's Simbody was built without NDEBUG and StateImpl.h has NDEBUG-only members: every file
+# that includes Simbody must see the same class layout, so this target takes NDEBUG away.
+add_library(restock_simbody INTERFACE)
+target_include_directories(restock_simbody SYSTEM INTERFACE ${Simbody_INCLUDE_DIR})
+target_link_libraries(restock_simbody INTERFACE ${Simbody_LIBRARIES})
+target_compile_options(restock_simbody INTERFACE -UNDEBUG)
+
+# Every .cpp under the stage folders.
+file(GLOB_RECURSE SIMULATOR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
+add_library(restock_simulator ${SIMULATOR_SOURCES})
+target_include_directories(restock_simulator PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(restock_simulator
+  PUBLIC restock_reasoner restock_knowledge restock_planner restock_simbody
+  PRIVATE urdfdom::urdfdom_model Eigen3::Eigen ${OpenCV_LIBS} yaml-cpp fmt::fmt restock_warnings)
+target_compile_definitions(restock_simulator PRIVATE RESTOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,2 @@
+// The simulated world (filled in as the simulator grows).
+#include "simulator/world/scene.h"
