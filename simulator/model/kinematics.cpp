@@ -85,8 +85,7 @@ IkResult solve_ik(const SimTK::SimbodyMatterSubsystem& matter, const SimTK::Stat
     matter.getSystem().realize(s, SimTK::Stage::Position);
     const Transform pose_ground = pose_ground_link(matter, s, link);
     Vec3 position_error = target_ground_link.p() - pose_ground.p();
-    Vec3 orientation_error =
-        options.orientation ? rotation_error(target_ground_link.R(), pose_ground.R()) : Vec3(0);
+    Vec3 orientation_error = options.orientation ? rotation_error(target_ground_link.R(), pose_ground.R()) : Vec3(0);
     result.position_error_m = position_error.norm();
     result.orientation_error_rad = orientation_error.norm();
     result.converged = result.position_error_m <= options.position_tolerance_m &&
@@ -112,8 +111,7 @@ IkResult solve_ik(const SimTK::SimbodyMatterSubsystem& matter, const SimTK::Stat
       error(first_linear + r) = position_error[r];
     }
     // Damped least squares: dq = J^T (J J^T + lambda^2 I)^-1 e.
-    const Eigen::VectorXd step =
-        jacobian.transpose() * (jacobian * jacobian.transpose() + damping).ldlt().solve(error);
+    const Eigen::VectorXd step = jacobian.transpose() * (jacobian * jacobian.transpose() + damping).ldlt().solve(error);
     for (int j = 0; j < n; ++j) {
       const Joint& joint = *moving[static_cast<std::size_t>(j)];
       double& q = result.q[static_cast<std::size_t>(j)];

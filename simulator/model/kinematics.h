@@ -17,16 +17,16 @@ SimTK::Transform pose_ground_link(const SimTK::SimbodyMatterSubsystem& matter, c
                                   const Link& link);
 
 struct IkOptions {
-  double damping = 0.05;            // lambda of damped least squares
+  double damping = 0.05;  // lambda of damped least squares
   double position_tolerance_m = 1e-4;
   double orientation_tolerance_rad = 1e-3;
   int max_iterations = 200;
-  bool orientation = true;          // also match the target's orientation
+  bool orientation = true;  // also match the target's orientation
 };
 
 struct IkResult {
   bool converged = false;
-  std::vector<double> q;            // one value per joint of `joints`, within their limits
+  std::vector<double> q;  // one value per joint of `joints`, within their limits
   double position_error_m = 0, orientation_error_rad = 0;
   int iterations = 0;
 };

@@ -196,7 +196,7 @@ bool Loader::check_structure() {
   };
   std::vector<JointInfo> joints;
   static const std::set<std::string> kSupported = {"revolute", "continuous", "prismatic",
-                                                    "fixed",    "floating",   "planar"};
+                                                   "fixed",    "floating",   "planar"};
   for (const TiXmlElement* e = robot->FirstChildElement("joint"); e; e = e->NextSiblingElement("joint")) {
     const std::string name = attribute(e, "name");
     const auto here = at(e->Row(), e->Column());
@@ -341,7 +341,8 @@ struct MassSum {
     const Eigen::Vector3d c(pose_body_com.p()[0], pose_body_com.p()[1], pose_body_com.p()[2]);
     const double m = inertial.mass;
     // Parallel axis theorem: about the body origin, m (|c|^2 E - c c^T) is added.
-    inertia_body_origin += r * inertia_com * r.transpose() + m * (c.dot(c) * Eigen::Matrix3d::Identity() - c * c.transpose());
+    inertia_body_origin +=
+        r * inertia_com * r.transpose() + m * (c.dot(c) * Eigen::Matrix3d::Identity() - c * c.transpose());
     first_moment_kg_m += m * c;
     mass_kg += m;
   }
@@ -379,8 +380,8 @@ bool Loader::check_inertias(const urdf::ModelInterface& model) {
     // Relative tolerance: moments computed from shapes and printed with a few digits are not exact.
     const double scale = std::max(1e-300, moments.cwiseAbs().maxCoeff());
     if (moments(0) <= 1e-9 * scale) {
-      error(at_link(name), "link '" + name + "': inertia is not positive definite (principal moments " + text.str() +
-                               " kg m^2)");
+      error(at_link(name),
+            "link '" + name + "': inertia is not positive definite (principal moments " + text.str() + " kg m^2)");
     } else if (moments(0) + moments(1) < moments(2) * (1 - 1e-6)) {
       error(at_link(name), "link '" + name + "': inertia violates the triangle inequality (principal moments " +
                                text.str() + " kg m^2: the two smaller sum to less than the largest)");
@@ -481,9 +482,10 @@ bool Loader::build(const urdf::ModelInterface& model, RobotModel& robot) {
     if (body_mass[link->name].mass_kg <= 0) {
       std::string members;
       for (const std::string& m : merged_into[link->name]) members += (members.empty() ? " '" : ", '") + m + "'";
-      error(at_link(link->name), "link '" + link->name + "' has no mass: the body moved by joint '" + joint.name +
-                                     "' needs an <inertial> with positive mass" +
-                                     (members.empty() ? std::string() : " (on it or on links fixed to it:" + members + ")"));
+      error(at_link(link->name),
+            "link '" + link->name + "' has no mass: the body moved by joint '" + joint.name +
+                "' needs an <inertial> with positive mass" +
+                (members.empty() ? std::string() : " (on it or on links fixed to it:" + members + ")"));
     }
   }
   if (errors_ > 0) return false;
@@ -505,7 +507,8 @@ bool Loader::build(const urdf::ModelInterface& model, RobotModel& robot) {
       out.visuals.push_back(v);
     }
     for (const auto& collision : link->collision_array) {
-      if (collision && collision->geometry) out.collisions.push_back(make_visual(*collision->geometry, collision->origin));
+      if (collision && collision->geometry)
+        out.collisions.push_back(make_visual(*collision->geometry, collision->origin));
     }
 
     if (body_link != link->name) {  // merged by a fixed joint
@@ -539,7 +542,8 @@ bool Loader::build(const urdf::ModelInterface& model, RobotModel& robot) {
 bool Loader::add_mobilizer(const urdf::Joint& uj, const MassProperties& mass, SimTK::MobilizedBodyIndex parent,
                            const Transform& pose_parentbody_parentlink, Joint& joint) {
   MobilizedBody& parent_body = matter_.updMobilizedBody(parent);
-  const Transform pose_parentbody_joint = pose_parentbody_parentlink * to_transform(uj.parent_to_joint_origin_transform);
+  const Transform pose_parentbody_joint =
+      pose_parentbody_parentlink * to_transform(uj.parent_to_joint_origin_transform);
   const Vec3 axis(uj.axis.x, uj.axis.y, uj.axis.z);
   const SimTK::Body::Rigid body(mass);
   joint.name = uj.name;
@@ -598,9 +602,7 @@ bool Loader::add_mobilizer(const urdf::Joint& uj, const MassProperties& mass, Si
       mobod = free;
       break;
     }
-    default:
-      error(at_joint(uj.name), "joint '" + uj.name + "': unsupported joint type");
-      return false;
+    default: error(at_joint(uj.name), "joint '" + uj.name + "': unsupported joint type"); return false;
   }
   if (joint.limited) {
     SimTK::Force::MobilityLinearStop(forces_, mobod, SimTK::MobilizerQIndex(0), options_.stop_stiffness,

@@ -32,10 +32,10 @@ struct Joint {
   SimTK::MobilizedBodyIndex body;  // the mobilized body this joint moves (the child's)
   int nq = 1;                      // generalized coordinates of the mobilizer (Planar 3, Free 7)
   int nu = 1;
-  bool limited = false;            // revolute and prismatic with lower < upper
-  double lower = 0, upper = 0;     // rad or m
-  double velocity_limit = 0;       // rad/s or m/s (0: none given)
-  double effort_limit = 0;         // N m or N (0: none given)
+  bool limited = false;         // revolute and prismatic with lower < upper
+  double lower = 0, upper = 0;  // rad or m
+  double velocity_limit = 0;    // rad/s or m/s (0: none given)
+  double effort_limit = 0;      // N m or N (0: none given)
 };
 
 /// A link: the Simbody body it belongs to (itself, or the body a fixed joint merged it into).
@@ -45,7 +45,7 @@ struct Link {
   SimTK::Transform pose_body_link;  // the link's frame in the body's frame
   std::vector<Visual> visuals;
   std::vector<Visual> collisions;  // the URDF's collision shapes (rgba unused)
-  double mass_kg = 0;  // this link's own mass (before merging)
+  double mass_kg = 0;              // this link's own mass (before merging)
 };
 
 struct RobotModel {
@@ -53,7 +53,7 @@ struct RobotModel {
   std::string root_link;
   std::vector<Joint> joints;  // moving joints, parents before children
   std::vector<Link> links;    // every link of the file (merged ones included)
-  double total_mass_kg = 0;  // every link's mass except those merged into the ground
+  double total_mass_kg = 0;   // every link's mass except those merged into the ground
 
   const Joint* joint(const std::string& name) const;
   const Link* link(const std::string& name) const;
