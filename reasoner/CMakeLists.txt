@@ -5,6 +5,7 @@ add_library(restock_reasoner
   engine.cpp
   parser.cpp
   plan.cpp
+  regex.cpp
   relation.cpp
   value.cpp
 )

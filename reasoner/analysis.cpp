@@ -8,6 +8,8 @@
 #include <optional>
 #include <set>
 
+#include "reasoner/regex.h"
+
 namespace restock::reasoner {
 
 using namespace ast;
@@ -268,6 +270,12 @@ class ClauseTyper {
 
   void define(const Expr& var, const Expr& value) {
     if (var.kind != Expr::Kind::Variable || vars.count(var.text)) return;
+    if (value.kind == Expr::Kind::Variable) {
+      // `U = P`: U is what P is, declared subtype included.
+      auto it = vars.find(value.text);
+      if (it != vars.end()) vars[var.text] = {it->second.base, it->second.type_name, "the value of " + value.text};
+      return;
+    }
     if (auto t = infer(value)) vars[var.text] = {*t, base_type_name(*t), "the value of " + to_string(value)};
   }
 
@@ -409,6 +417,10 @@ class ClauseTyper {
     auto args_as = [&](BaseType at) {
       for (auto& arg : e.args) ok = check(arg, at, "the argument of " + name) && ok;
     };
+    if (e.functor == Functor::Add && t == BaseType::Symbol) {
+      args_as(BaseType::Symbol);  // `+` on two symbols concatenates, as in Soufflé
+      return ok;
+    }
     if (is_arithmetic(e.functor)) {
       if (!numeric(t)) return mismatch("the result of " + name + " (a number)");
       args_as(t);
@@ -467,11 +479,16 @@ class ClauseTyper {
         case Literal::Kind::Negative: ok = check_atom(l.atom) && ok; break;
         case Literal::Kind::Constraint: {
           BaseType t = infer(l.lhs).value_or(infer(l.rhs).value_or(BaseType::Number));
-          if (l.op == CompareOp::Match || l.op == CompareOp::Contains) t = BaseType::Symbol;
+          if (is_string_test(l.op)) t = BaseType::Symbol;
           l.operand_type = t;
           std::string ctx = std::string("the comparison '") + compare_op_name(l.op) + "'";
           ok = check(l.lhs, t, ctx) && ok;
           ok = check(l.rhs, t, ctx) && ok;
+          if ((l.op == CompareOp::Match || l.op == CompareOp::NotMatch) && l.lhs.kind == Expr::Kind::StringLit) {
+            Regex re(l.lhs.text);
+            if (!re.ok())
+              diag_.warning(l.lhs.location, "invalid regular expression (" + re.error() + "): it matches nothing");
+          }
           break;
         }
         default: break;
@@ -531,14 +548,41 @@ void aggregate_exprs(const Expr& e, std::vector<const Aggregate*>& out) {
   for (const auto& a : e.args) aggregate_exprs(a, out);
 }
 
+bool contains_aggregate(const Expr& e, const Aggregate* a) {
+  if (e.kind == Expr::Kind::Aggregate && e.aggregate.get() == a) return true;
+  for (const auto& x : e.args)
+    if (contains_aggregate(x, a)) return true;
+  return false;
+}
+
 // An expression is grounded when its variables are; an aggregate's own variables are local.
-bool expr_grounded(const Expr& e, const std::set<std::string>& g) {
+// With `skip`, an expression containing that aggregate is not grounded (its result is unknown).
+bool expr_grounded(const Expr& e, const std::set<std::string>& g, const Aggregate* skip = nullptr) {
+  if (skip && contains_aggregate(e, skip)) return false;
   std::vector<const Expr*> vs;
   expr_vars(e, vs);
   return all_in(vs, g);
 }
 
-void ground(const std::vector<Literal>& body, std::set<std::string>& g) {
+// Every variable inside an aggregate: its target and body, nested aggregates too.
+void aggregate_all_vars(const Aggregate& a, std::set<std::string>& out);
+
+void expr_all_vars(const Expr& e, std::set<std::string>& out) {
+  if (e.kind == Expr::Kind::Variable) out.insert(e.text);
+  for (const auto& x : e.args) expr_all_vars(x, out);
+  if (e.kind == Expr::Kind::Aggregate) aggregate_all_vars(*e.aggregate, out);
+}
+
+void aggregate_all_vars(const Aggregate& a, std::set<std::string>& out) {
+  if (a.target) expr_all_vars(*a.target, out);
+  for (const auto& l : a.body) {
+    for (const auto& x : l.atom.args) expr_all_vars(x, out);
+    expr_all_vars(l.lhs, out);
+    expr_all_vars(l.rhs, out);
+  }
+}
+
+void ground(const std::vector<Literal>& body, std::set<std::string>& g, const Aggregate* skip = nullptr) {
   bool changed = true;
   while (changed) {
     changed = false;
@@ -549,7 +593,7 @@ void ground(const std::vector<Literal>& body, std::set<std::string>& g) {
       } else if (l.kind == Literal::Kind::Constraint && l.op == CompareOp::Eq) {
         auto try_define = [&](const Expr& var, const Expr& value) {
           if (var.kind != Expr::Kind::Variable || g.count(var.text)) return;
-          if (expr_grounded(value, g)) {
+          if (expr_grounded(value, g, skip)) {
             g.insert(var.text);
             changed = true;
           }
@@ -564,14 +608,31 @@ void ground(const std::vector<Literal>& body, std::set<std::string>& g) {
 struct GroundednessChecker {
   Diagnostics& diag;
   std::set<std::string> reported;
+  std::set<std::string> inside_aggregates;  // variables occurring inside some aggregate
+  int depth = 0;                            // aggregates entered
 
   void report(const Expr& var, const std::string& why) {
     if (!reported.insert(var.text).second) return;
+    if (depth == 0 && inside_aggregates.count(var.text)) {
+      diag.error(var.location, "ungrounded variable '" + var.text +
+                                   "': it is bound only inside an aggregate; restock does not support aggregate "
+                                   "witnesses (bind it outside the aggregate)");
+      return;
+    }
     diag.error(var.location, "ungrounded variable '" + var.text + "': " + why);
   }
 
   // Checks a body whose variables in `outer` are grounded from outside.
   void check_body(const std::vector<Literal>& body, std::set<std::string> g, const Atom* head, bool is_fact) {
+    const std::set<std::string> outer = g;
+    for (const auto& l : body) {
+      if (depth > 0) break;
+      std::vector<const Aggregate*> aggs;
+      aggregate_exprs(l.lhs, aggs);
+      aggregate_exprs(l.rhs, aggs);
+      for (const auto& e : l.atom.args) aggregate_exprs(e, aggs);
+      for (const Aggregate* a : aggs) aggregate_all_vars(*a, inside_aggregates);
+    }
     ground(body, g);
     auto verdict = [&](const Expr* v, const char* where) {
       if (g.count(v->text)) return;
@@ -605,17 +666,34 @@ struct GroundednessChecker {
       } else if (l.kind != Literal::Kind::True && l.kind != Literal::Kind::False) {
         for (const auto& e : l.atom.args) aggregate_exprs(e, aggs);
       }
-      for (const Aggregate* a : aggs) check_aggregate(*a, g);
+      for (const Aggregate* a : aggs) check_aggregate(*a, injected_into(*a, body, outer));
     }
     if (head)
       for (const auto& e : head->args) {
         std::vector<const Aggregate*> aggs;
         aggregate_exprs(e, aggs);
-        for (const Aggregate* a : aggs) check_aggregate(*a, g);
+        for (const Aggregate* a : aggs) check_aggregate(*a, injected_into(*a, body, outer));
       }
   }
 
+  // The variables of `a` bound outside it: grounded by `body` (and `outer`) without a's result.
+  // They are recorded in the aggregate for the plan compiler.
+  static std::set<std::string> injected_into(const Aggregate& a, const std::vector<Literal>& body,
+                                             const std::set<std::string>& outer) {
+    std::set<std::string> g = outer;
+    ground(body, g, &a);
+    std::set<std::string> mine, injected;
+    aggregate_all_vars(a, mine);
+    for (const auto& v : mine)
+      if (g.count(v)) injected.insert(v);
+    auto& out = const_cast<Aggregate&>(a);
+    out.injected.assign(injected.begin(), injected.end());
+    out.injected_known = true;
+    return injected;
+  }
+
   void check_aggregate(const Aggregate& a, const std::set<std::string>& outer) {
+    ++depth;
     check_body(a.body, outer, nullptr, false);
     if (a.target) {
       std::set<std::string> g = outer;
@@ -625,6 +703,7 @@ struct GroundednessChecker {
       for (auto* v : vs)
         if (!g.count(v->text)) report(*v, "the aggregated expression uses it but the aggregate body does not bind it");
     }
+    --depth;
   }
 };
 
@@ -902,7 +981,7 @@ bool analyse(Program& program, Analysis& a, Diagnostics& diag) {
       if (e.kind == Expr::Kind::Wildcard)
         diag.error(e.location, c.is_fact() ? "'_' cannot stand in a fact: every argument of a fact needs a value"
                                            : "'_' cannot stand in a head: every head argument needs a value");
-    GroundednessChecker g{diag, {}};
+    GroundednessChecker g{diag, {}, {}, 0};
     g.check_body(c.body, {}, &c.head, c.is_fact());
     warn_single_use(c, diag);
   }
@@ -922,7 +1001,7 @@ bool analyse_body(std::vector<Literal>& body, const Analysis& a, Diagnostics& di
   typer.collect_from_equalities(body);
   typer.collect_from_uses(body, nullptr);
   typer.check_body(body);
-  GroundednessChecker g{diag, {}};
+  GroundednessChecker g{diag, {}, {}, 0};
   std::set<std::string> outer;
   for (const auto& [name, type] : bound) outer.insert(name);
   g.check_body(body, outer, nullptr, false);

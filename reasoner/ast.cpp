@@ -56,9 +56,57 @@ const char* compare_op_name(CompareOp op) {
     case CompareOp::Ge: return ">=";
     case CompareOp::Match: return "match";
     case CompareOp::Contains: return "contains";
+    case CompareOp::NotMatch: return "!match";
+    case CompareOp::NotContains: return "!contains";
   }
   return "?";
 }
+
+bool is_string_test(CompareOp op) {
+  return op == CompareOp::Match || op == CompareOp::Contains || op == CompareOp::NotMatch ||
+         op == CompareOp::NotContains;
+}
+
+CompareOp negate(CompareOp op) {
+  switch (op) {
+    case CompareOp::Eq: return CompareOp::Ne;
+    case CompareOp::Ne: return CompareOp::Eq;
+    case CompareOp::Lt: return CompareOp::Ge;
+    case CompareOp::Le: return CompareOp::Gt;
+    case CompareOp::Gt: return CompareOp::Le;
+    case CompareOp::Ge: return CompareOp::Lt;
+    case CompareOp::Match: return CompareOp::NotMatch;
+    case CompareOp::Contains: return CompareOp::NotContains;
+    case CompareOp::NotMatch: return CompareOp::Match;
+    case CompareOp::NotContains: return CompareOp::Contains;
+  }
+  return op;
+}
+
+Expr::Expr(const Expr& o)
+    : kind(o.kind),
+      location(o.location),
+      text(o.text),
+      integer(o.integer),
+      real(o.real),
+      functor(o.functor),
+      args(o.args),
+      aggregate(o.aggregate ? std::make_shared<Aggregate>(*o.aggregate) : nullptr),
+      type(o.type),
+      operand_type(o.operand_type) {}
+
+Expr& Expr::operator=(const Expr& o) {
+  if (this != &o) *this = Expr(o);
+  return *this;
+}
+
+Aggregate::Aggregate(const Aggregate& o)
+    : op(o.op),
+      target(o.target ? std::make_unique<Expr>(*o.target) : nullptr),
+      body(o.body),
+      location(o.location),
+      injected(o.injected),
+      injected_known(o.injected_known) {}
 
 const char* aggregate_op_name(AggregateOp op) {
   switch (op) {
@@ -172,7 +220,7 @@ std::string to_string(const Literal& l) {
     case Literal::Kind::True: return "true";
     case Literal::Kind::False: return "false";
     case Literal::Kind::Constraint:
-      if (l.op == CompareOp::Match || l.op == CompareOp::Contains)
+      if (is_string_test(l.op))
         return std::string(compare_op_name(l.op)) + "(" + to_string(l.lhs) + ", " + to_string(l.rhs) + ")";
       return to_string(l.lhs) + " " + compare_op_name(l.op) + " " + to_string(l.rhs);
   }

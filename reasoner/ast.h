@@ -95,6 +95,13 @@ struct Expr {
   BaseType type = BaseType::Number;
   BaseType operand_type = BaseType::Number;
 
+  Expr() = default;
+  Expr(const Expr& other);  // deep: an aggregate is copied, not shared (analysis writes into it)
+  Expr& operator=(const Expr& other);
+  Expr(Expr&&) noexcept = default;
+  Expr& operator=(Expr&&) noexcept = default;
+  ~Expr() = default;
+
   bool is_variable() const { return kind == Kind::Variable; }
   bool is_constant() const {
     return kind == Kind::NumberLit || kind == Kind::UnsignedLit || kind == Kind::FloatLit || kind == Kind::StringLit;
@@ -107,7 +114,11 @@ struct Atom {
   SourceLocation location;
 };
 
-enum class CompareOp : std::uint8_t { Eq, Ne, Lt, Le, Gt, Ge, Match, Contains };
+enum class CompareOp : std::uint8_t { Eq, Ne, Lt, Le, Gt, Ge, Match, Contains, NotMatch, NotContains };
+/// `match`, `contains` and their negations: written as a call, `match(RE, S)`, `!match(RE, S)`.
+bool is_string_test(CompareOp op);
+/// The comparison that holds exactly when `op` does not (for `!( ... )` sub-bodies).
+CompareOp negate(CompareOp op);
 const char* compare_op_name(CompareOp op);
 
 /// A body literal: an atom, a negated atom, a constraint, or `true` / `false`.
@@ -130,6 +141,14 @@ struct Aggregate {
   std::unique_ptr<Expr> target;  // absent for count
   std::vector<Literal> body;
   SourceLocation location;
+  // Filled in by analysis: the variables of the aggregate that are bound outside it (grounded by
+  // the rest of the body without this aggregate's result). Every other variable in it is local,
+  // even when it has the name of the result or of an outer variable, as in Soufflé.
+  std::vector<std::string> injected;
+  bool injected_known = false;
+
+  Aggregate() = default;
+  Aggregate(const Aggregate& other);
 };
 
 /// A fact (empty body) or a rule. Disjunctions and multi-atom heads are expanded by the parser,

@@ -730,8 +730,12 @@ void Engine::Impl::explain_node(std::uint32_t rel, TupleId id, const std::string
       for (std::size_t i = 0; i < l.atom.args.size(); ++i) a += (i ? ", " : "") + render_expr(l.atom.args[i], values);
       lines.push_back("!" + a + ")   [no such fact]");
     } else if (l.kind == Literal::Kind::Constraint) {
-      lines.push_back(render_expr(l.lhs, values) + " " + compare_op_name(l.op) + " " + render_expr(l.rhs, values) +
-                      "   [holds]");
+      if (is_string_test(l.op))
+        lines.push_back(std::string(compare_op_name(l.op)) + "(" + render_expr(l.lhs, values) + ", " +
+                        render_expr(l.rhs, values) + ")   [holds]");
+      else
+        lines.push_back(render_expr(l.lhs, values) + " " + compare_op_name(l.op) + " " + render_expr(l.rhs, values) +
+                        "   [holds]");
     }
   }
   std::size_t child = 0;
@@ -1030,7 +1034,7 @@ std::string Engine::format_atom(const std::string& relation, const std::vector<V
 }
 
 std::string Engine::format_value(Value v, BaseType type) const {
-  return reasoner::format_value(v, type, impl_->symbols);
+  return reasoner::format_display(v, type, impl_->symbols);
 }
 
 Diagnostics& Engine::diagnostics() { return impl_->diag; }

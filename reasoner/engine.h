@@ -102,6 +102,7 @@ class Engine {
   SymbolTable& symbols();
   /// Formats one tuple as `name(v1, v2)` with symbols quoted.
   std::string format_atom(const std::string& relation, const std::vector<Value>& tuple) const;
+  /// A value for people: symbols unquoted, floats with the fewest digits that read back the same.
   std::string format_value(Value v, BaseType type) const;
 
   Diagnostics& diagnostics();

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <unordered_map>
 
 namespace restock::reasoner {
 
@@ -321,6 +322,7 @@ class Parser {
       try {
         item();
       } catch (SyntaxError&) {
+        depth_ = 0;
         recover();
       }
     }
@@ -618,9 +620,18 @@ class Parser {
     while (true) {
       std::vector<std::vector<Literal>> part;
       if (tok_.kind == Tok::LParen && paren_is_subbody()) {
+        Nest nest(*this);
         next();
         part = disjunction();
         expect(Tok::RParen, "')' to close the parenthesised body");
+      } else if (tok_.kind == Tok::Bang && next_is(Tok::LParen)) {
+        // `!( body )`: by De Morgan, the negation of a disjunction of conjunctions.
+        Nest nest(*this);
+        next();
+        next();
+        auto inner = disjunction();
+        expect(Tok::RParen, "')' to close the negated body");
+        part = negate(inner);
       } else {
         part = {{literal()}};
       }
@@ -640,18 +651,10 @@ class Parser {
   }
 
   // A '(' at literal position opens a sub-body, unless the parenthesis is the start of an
-  // arithmetic expression such as `(X + 1) < Y`: look past the matching ')' for an operator.
-  bool paren_is_subbody() {
-    Lexer probe = lexer_;
-    int depth = 1;
-    Token t;
-    while (depth > 0) {
-      t = probe.next();
-      if (t.kind == Tok::End) return true;
-      if (t.kind == Tok::LParen) ++depth;
-      if (t.kind == Tok::RParen) --depth;
-    }
-    t = probe.next();
+  // arithmetic expression such as `(X + 1) < Y` or `(X + 1) band 2 = 2`: look past the matching
+  // ')' for an operator. One look-ahead records the answer for every '(' it passes, so nested
+  // parentheses are scanned once: parsing stays linear.
+  static bool starts_expression_tail(const Token& t) {
     switch (t.kind) {
       case Tok::Eq:
       case Tok::Ne:
@@ -664,9 +667,76 @@ class Parser {
       case Tok::Star:
       case Tok::Slash:
       case Tok::Percent:
-      case Tok::Caret: return false;
-      default: return true;
+      case Tok::Caret: return true;
+      case Tok::Ident:
+        return t.text == "lor" || t.text == "land" || t.text == "bor" || t.text == "bxor" || t.text == "band" ||
+               t.text == "bshl" || t.text == "bshr";
+      default: return false;
     }
+  }
+
+  static std::uint64_t paren_key(const Token& t) { return (std::uint64_t{t.line} << 32) | t.column; }
+
+  bool paren_is_subbody() {
+    std::uint64_t key = paren_key(tok_);
+    if (auto it = paren_subbody_.find(key); it != paren_subbody_.end()) return it->second;
+    Lexer probe = lexer_;
+    std::vector<std::uint64_t> open = {key}, closed;
+    while (!open.empty() || !closed.empty()) {
+      Token t = probe.next();
+      for (auto k : closed) paren_subbody_[k] = !starts_expression_tail(t);
+      closed.clear();
+      if (t.kind == Tok::End) {
+        for (auto k : open) paren_subbody_[k] = true;
+        break;
+      }
+      if (t.kind == Tok::LParen) open.push_back(paren_key(t));
+      if (t.kind == Tok::RParen && !open.empty()) {
+        closed.push_back(open.back());
+        open.pop_back();
+      }
+    }
+    return paren_subbody_[key];
+  }
+
+  bool next_is(Tok kind) {
+    Lexer probe = lexer_;
+    return probe.next().kind == kind;
+  }
+
+  static Literal negated(Literal l) {
+    switch (l.kind) {
+      case Literal::Kind::Positive: l.kind = Literal::Kind::Negative; break;
+      case Literal::Kind::Negative: l.kind = Literal::Kind::Positive; break;
+      case Literal::Kind::True: l.kind = Literal::Kind::False; break;
+      case Literal::Kind::False: l.kind = Literal::Kind::True; break;
+      case Literal::Kind::Constraint: l.op = ast::negate(l.op); break;
+    }
+    return l;
+  }
+
+  // not (C1 or C2 or ...) = (not C1) and (not C2) ...; not (a and b) = (not a) or (not b).
+  std::vector<std::vector<Literal>> negate(const std::vector<std::vector<Literal>>& dnf) {
+    std::vector<std::vector<Literal>> result = {{}};
+    for (const auto& conj : dnf) {
+      std::vector<std::vector<Literal>> product;
+      for (const auto& a : result)
+        for (const auto& l : conj) {
+          auto c = a;
+          c.push_back(negated(l));
+          product.push_back(std::move(c));
+        }
+      if (conj.empty()) product.clear();  // not true: false
+      result = std::move(product);
+      if (result.size() > 4096) fail("this body expands into more than 4096 alternatives");
+    }
+    if (result.empty()) {
+      Literal f;
+      f.kind = Literal::Kind::False;
+      f.location = here();
+      result = {{f}};
+    }
+    return result;
   }
 
   Literal literal() {
@@ -675,6 +745,12 @@ class Parser {
     if (tok_.kind == Tok::Bang) {
       next();
       if (tok_.kind != Tok::Ident) fail("expected an atom after '!'");
+      if ((tok_.text == "match" || tok_.text == "contains") && next_is(Tok::LParen)) {
+        Literal test = literal();
+        test.op = ast::negate(test.op);
+        test.location = l.location;
+        return test;
+      }
       l.kind = Literal::Kind::Negative;
       l.atom = atom(next());
       return l;
@@ -782,8 +858,11 @@ class Parser {
 
   Expr binary_rest(int min_level, Expr lhs) {
     BinOp op;
+    int saved_depth = depth_;
     while (binop(op) && op.level >= min_level) {
       SourceLocation at = here();
+      // Each operator makes the tree one deeper (a + b + c is ((a + b) + c)).
+      if (++depth_ > kMaxDepth) too_deep();
       next();
       // ^ is right-associative; everything else left-associative.
       Expr rhs = op.f == Functor::Pow ? binary(op.level) : binary(op.level + 1);
@@ -795,10 +874,12 @@ class Parser {
       call.args.push_back(std::move(rhs));
       lhs = std::move(call);
     }
+    depth_ = saved_depth;
     return lhs;
   }
 
   Expr unary() {
+    Nest nest(*this);
     if (tok_.kind == Tok::Minus) {
       SourceLocation at = here();
       next();
@@ -942,6 +1023,7 @@ class Parser {
   }
 
   Expr aggregate(const Token& word, const SourceLocation& at) {
+    Nest nest(*this);
     auto agg = std::make_shared<Aggregate>();
     agg->location = at;
     const std::string& w = word.text;
@@ -973,6 +1055,27 @@ class Parser {
     e.aggregate = std::move(agg);
     return e;
   }
+
+  // Nesting (parentheses, unary operators, functor calls, aggregates, sub-bodies, operator
+  // chains) is limited so that no later recursive pass can exhaust the stack.
+  static constexpr int kMaxDepth = 400;
+  [[noreturn]] void too_deep() {
+    fail("the expression or body nests too deeply (more than " + std::to_string(kMaxDepth) + " levels)");
+  }
+  struct Nest {
+    Parser& p;
+    explicit Nest(Parser& parser) : p(parser) {
+      if (++p.depth_ > kMaxDepth) {
+        --p.depth_;
+        p.too_deep();
+      }
+    }
+    ~Nest() { --p.depth_; }
+    Nest(const Nest&) = delete;
+    Nest& operator=(const Nest&) = delete;
+  };
+  int depth_ = 0;
+  std::unordered_map<std::uint64_t, bool> paren_subbody_;
 
   Lexer lexer_;
   std::shared_ptr<const std::string> file_;

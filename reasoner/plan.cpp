@@ -52,6 +52,11 @@ struct PlanCompiler::Scope {
     if (e.kind == Expr::Kind::Variable) return bound.count(e.text) > 0;
     if (e.kind == Expr::Kind::Wildcard) return false;
     if (e.kind == Expr::Kind::Aggregate) {
+      if (e.aggregate->injected_known) {
+        for (const auto& v : e.aggregate->injected)
+          if (!bound.count(v)) return false;
+        return true;
+      }
       std::set<std::string> inner;
       body_all_vars(e.aggregate->body, inner);
       if (e.aggregate->target) expr_all_vars(*e.aggregate->target, inner);
@@ -101,10 +106,19 @@ CExpr PlanCompiler::compile_expr(const Expr& e, Scope& scope, std::vector<Step>&
       s.kind = Step::Kind::Aggregate;
       s.aggregate = a.op;
       s.aggregate_type = e.operand_type;
-      // The body sees the variables bound outside; every other variable in it is local.
+      // The body sees the variables bound outside (those analysis found injected); every other
+      // variable in it is local, whatever its name.
       Scope inner;
-      inner.bound = scope.bound;
-      for (const auto& v : scope.bound) inner.slots[v] = scope.slots.at(v);
+      if (a.injected_known) {
+        for (const auto& v : a.injected)
+          if (scope.bound.count(v)) {
+            inner.bound.insert(v);
+            inner.slots[v] = scope.slots.at(v);
+          }
+      } else {
+        inner.bound = scope.bound;
+        for (const auto& v : scope.bound) inner.slots[v] = scope.slots.at(v);
+      }
       std::set<std::string> inner_vars;
       body_all_vars(a.body, inner_vars);
       if (a.target) expr_all_vars(*a.target, inner_vars);
@@ -123,7 +137,8 @@ CExpr PlanCompiler::compile_expr(const Expr& e, Scope& scope, std::vector<Step>&
   return c;
 }
 
-Step PlanCompiler::compile_atom(const Literal& l, Scope& scope, int atom_pos, std::vector<Step>& out, Plan& plan) {
+Step PlanCompiler::compile_atom(const Literal& l, Scope& scope, int atom_pos, std::vector<Step>& out, Plan& plan,
+                                std::vector<PendingEquality>* pending) {
   const Atom& atom = l.atom;
   std::uint32_t rel = analysis_.relation_index.at(atom.relation);
   Relation& r = *relations_[rel];
@@ -139,6 +154,16 @@ Step PlanCompiler::compile_atom(const Literal& l, Scope& scope, int atom_pos, st
       std::uint32_t slot = scope.slot(e.text, plan);
       bool first = bound_here.insert(e.text).second;
       s.actions.push_back({first ? ColumnAction::Kind::Bind : ColumnAction::Kind::Check, i, slot});
+      continue;
+    }
+    // An expression in a positive atom is a fresh variable plus an equality, placed once the
+    // expression's variables are bound: always so when they are not bound yet, and on float
+    // columns (the equality compares values, so 0.0 matches -0.0; a key compares bits).
+    bool is_float = r.arity() > i && analysis_.relations[rel].types[i] == BaseType::Float;
+    if (pending && e.kind != Expr::Kind::Variable && (!scope.ready(e) || is_float)) {
+      std::uint32_t slot = plan.slot_count++;
+      s.actions.push_back({ColumnAction::Kind::Bind, i, slot});
+      pending->push_back({slot, &e, analysis_.relations[rel].types[i]});
       continue;
     }
     s.key_columns.push_back(i);
@@ -165,11 +190,41 @@ void PlanCompiler::schedule(const std::vector<Literal>& body, Scope& scope, std:
     if (body[i].kind == Literal::Kind::Positive) atom_pos[i] = n++;
   std::vector<bool> placed(body.size(), false);
   std::size_t remaining = body.size();
+  std::vector<PendingEquality> pending;  // expressions of placed atoms, waiting for their variables
+
+  // A float variable that an atom still to be placed binds is not assigned by `X = expr`: the
+  // atom binds it and the equality compares values (a lookup by the assigned value would compare
+  // bits, and 0.0 would not match -0.0).
+  auto bound_later_by_atom = [&](const std::string& name) {
+    for (std::size_t i = 0; i < body.size(); ++i) {
+      if (placed[i] || body[i].kind != Literal::Kind::Positive) continue;
+      for (const auto& e : body[i].atom.args)
+        if (e.kind == Expr::Kind::Variable && e.text == name) return true;
+    }
+    return false;
+  };
 
   auto place_filters = [&]() {
     bool progress = true;
     while (progress) {
       progress = false;
+      for (std::size_t k = 0; k < pending.size();) {
+        if (!scope.ready(*pending[k].expr)) {
+          ++k;
+          continue;
+        }
+        Step s;
+        s.kind = Step::Kind::Filter;
+        s.op = CompareOp::Eq;
+        s.compare_type = pending[k].type;
+        s.lhs.op = CExpr::Op::Slot;
+        s.lhs.type = pending[k].type;
+        s.lhs.slot = pending[k].slot;
+        s.rhs = compile_expr(*pending[k].expr, scope, out, plan);
+        out.push_back(std::move(s));
+        pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
+        progress = true;
+      }
       for (std::size_t i = 0; i < body.size(); ++i) {
         if (placed[i]) continue;
         const Literal& l = body[i];
@@ -200,6 +255,7 @@ void PlanCompiler::schedule(const std::vector<Literal>& body, Scope& scope, std:
               if (l.op != CompareOp::Eq || var.kind != Expr::Kind::Variable || scope.bound.count(var.text) ||
                   !scope.ready(value))
                 return false;
+              if (l.operand_type == BaseType::Float && bound_later_by_atom(var.text)) return false;
               Step s;
               s.kind = Step::Kind::Assign;
               s.literal = &l;
@@ -235,7 +291,7 @@ void PlanCompiler::schedule(const std::vector<Literal>& body, Scope& scope, std:
     }
   };
 
-  while (remaining > 0) {
+  while (remaining > 0 || !pending.empty()) {
     place_filters();
     if (remaining == 0) break;
     // Choose the next positive atom: the delta atom first, then the one with the most bound
@@ -244,7 +300,6 @@ void PlanCompiler::schedule(const std::vector<Literal>& body, Scope& scope, std:
     for (std::size_t i = 0; i < body.size(); ++i) {
       if (placed[i] || body[i].kind != Literal::Kind::Positive) continue;
       const Atom& a = body[i].atom;
-      bool ok = true;
       int score = 0;
       for (const auto& e : a.args) {
         if (e.kind == Expr::Kind::Wildcard) continue;
@@ -252,10 +307,8 @@ void PlanCompiler::schedule(const std::vector<Literal>& body, Scope& scope, std:
           if (scope.bound.count(e.text)) ++score;
           continue;
         }
-        if (!scope.ready(e)) ok = false;
-        ++score;
+        if (scope.ready(e)) ++score;  // otherwise a fresh variable, checked once it is ready
       }
-      if (!ok) continue;
       std::size_t free_columns = 0;
       for (const auto& e : a.args)
         if (e.kind == Expr::Kind::Variable && !scope.bound.count(e.text)) ++free_columns;
@@ -267,10 +320,20 @@ void PlanCompiler::schedule(const std::vector<Literal>& body, Scope& scope, std:
       }
     }
     if (best < 0) break;  // ungrounded: analysis reports it
-    Step s = compile_atom(body[best], scope, number_atoms ? atom_pos[best] : -1, out, plan);
+    Step s = compile_atom(body[best], scope, number_atoms ? atom_pos[best] : -1, out, plan, &pending);
+    // Outside aggregates (which count bindings), an atom that binds nothing is an existence check.
+    s.first_only = existence_checks_ && number_atoms && s.actions.empty();
     out.push_back(std::move(s));
     placed[best] = true;
     --remaining;
+  }
+  place_filters();
+  if (remaining > 0 || !pending.empty()) {
+    // Something could not be placed (analysis reports ungrounded variables before this): the
+    // body then has no solutions rather than solutions with unbound variables.
+    Step s;
+    s.kind = Step::Kind::Fail;
+    out.push_back(std::move(s));
   }
 }
 
@@ -284,7 +347,9 @@ Plan PlanCompiler::compile_rule(const Clause& clause, int delta_atom) {
   Scope scope;
   for (const auto& l : clause.body) literal_flat_vars(l, scope.outer_names);
   for (const auto& e : clause.head.args) expr_vars_flat(e, scope.outer_names);
+  existence_checks_ = true;
   schedule(clause.body, scope, plan.steps, delta_atom, true, plan);
+  existence_checks_ = false;
   for (const auto& e : clause.head.args) plan.head.push_back(compile_expr(e, scope, plan.steps, plan));
   plan.variables = scope.slots;
   return plan;
@@ -403,6 +468,7 @@ bool Executor::run_steps(const std::vector<Step>& steps, std::size_t i, Sink& si
         if (!apply_actions(s, r.tuple(id))) continue;
         if (s.atom >= 0) matched_[s.atom] = id;
         if (!run_steps(steps, i + 1, sink)) return false;
+        if (s.first_only) break;
       }
       return true;
     }
@@ -421,6 +487,7 @@ bool Executor::run_steps(const std::vector<Step>& steps, std::size_t i, Sink& si
         if (!apply_actions(s, r.tuple(id))) continue;
         if (s.atom >= 0) matched_[s.atom] = id;
         if (!run_steps(steps, i + 1, sink)) return false;
+        if (s.first_only) break;
       }
       return true;
     }
@@ -500,19 +567,20 @@ bool Executor::compare(CompareOp op, BaseType type, Value a, Value b) {
   switch (op) {
     case CompareOp::Eq: return type == BaseType::Float ? as_float(a) == as_float(b) : a == b;
     case CompareOp::Ne: return type == BaseType::Float ? as_float(a) != as_float(b) : a != b;
-    case CompareOp::Match: {
+    case CompareOp::Match:
+    case CompareOp::NotMatch: {
       const std::string& pattern = symbols_.text(a);
       auto it = regex_cache_.find(pattern);
       if (it == regex_cache_.end()) {
-        try {
-          it = regex_cache_.emplace(pattern, std::regex(pattern, std::regex::ECMAScript)).first;
-        } catch (std::regex_error&) {
-          return false;  // an invalid pattern matches nothing
-        }
+        if (regex_cache_.size() > 4096) regex_cache_.clear();
+        it = regex_cache_.emplace(pattern, Regex(pattern)).first;
       }
-      return std::regex_match(symbols_.text(b), it->second);
+      // An invalid pattern matches nothing (a constant one is an error in analysis).
+      if (!it->second.ok()) return false;
+      return it->second.full_match(symbols_.text(b)) == (op == CompareOp::Match);
     }
     case CompareOp::Contains: return symbols_.text(b).find(symbols_.text(a)) != std::string::npos;
+    case CompareOp::NotContains: return symbols_.text(b).find(symbols_.text(a)) == std::string::npos;
     default: break;
   }
   int c = compare_values(a, b, type, symbols_);
@@ -563,7 +631,10 @@ bool truthy(Value v, BaseType t) { return t == BaseType::Float ? as_float(v) != 
 bool Executor::call(const CExpr& e, Value& out) {
   Value a[3];
   std::size_t n = e.args.size();
-  if (n <= 3) {
+  // Functors of any arity (cat, min, max) evaluate their arguments themselves, each once.
+  bool variadic = e.functor == Functor::Cat || e.functor == Functor::Min || e.functor == Functor::Max;
+  if (!variadic) {
+    if (n > 3) return false;
     for (std::size_t i = 0; i < n; ++i)
       if (!eval(e.args[i], a[i])) return false;
   }
@@ -577,6 +648,10 @@ bool Executor::call(const CExpr& e, Value& out) {
         out = 0u - a[0];
       return true;
     case Functor::Add:
+      if (t == BaseType::Symbol) {
+        out = symbols_.intern(symbols_.text(a[0]) + symbols_.text(a[1]));
+        return true;
+      }
       out = t == BaseType::Float ? from_float(as_float(a[0]) + as_float(a[1])) : a[0] + a[1];
       return true;
     case Functor::Sub:
@@ -678,7 +753,13 @@ bool Executor::call(const CExpr& e, Value& out) {
         }
       }
       return false;
-    case Functor::ToString: out = symbols_.intern(format_value(a[0], e.operand_type, symbols_)); return true;
+    case Functor::ToString:
+      // As Soufflé: std::to_string, so a float has six decimals (to_string(3.14) is "3.140000").
+      if (e.operand_type == BaseType::Float)
+        out = symbols_.intern(std::to_string(static_cast<double>(as_float(a[0]))));
+      else
+        out = symbols_.intern(format_value(a[0], e.operand_type, symbols_));
+      return true;
     case Functor::ToFloat:
       switch (e.operand_type) {
         case BaseType::Number: out = from_float(static_cast<float>(num(a[0]))); return true;

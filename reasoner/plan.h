@@ -9,13 +9,13 @@
 #include <cstdint>
 #include <map>
 #include <memory>
-#include <regex>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
 #include "reasoner/analysis.h"
 #include "reasoner/ast.h"
+#include "reasoner/regex.h"
 #include "reasoner/relation.h"
 #include "reasoner/value.h"
 
@@ -62,6 +62,9 @@ struct Step {
   BaseType aggregate_type = BaseType::Number;  // type of the aggregated values
   std::vector<Step> body;
   CExpr target;
+  // Scan / Lookup binding nothing (`e(_)`, `e(X, _)` with X bound): an existence check, the rest
+  // of the plan runs for the first match only.
+  bool first_only = false;
   // Where it came from (the literal), for explanations.
   const ast::Literal* literal = nullptr;
 };
@@ -92,14 +95,23 @@ class PlanCompiler {
 
  private:
   struct Scope;
+  /// An expression argument of a placed atom: its column went to `slot`; `slot = expr` is checked
+  /// once the expression's variables are bound.
+  struct PendingEquality {
+    std::uint32_t slot;
+    const ast::Expr* expr;
+    BaseType type;
+  };
   void schedule(const std::vector<ast::Literal>& body, Scope& scope, std::vector<Step>& out, int delta_atom,
                 bool number_atoms, Plan& plan);
   CExpr compile_expr(const ast::Expr& e, Scope& scope, std::vector<Step>& out, Plan& plan);
-  Step compile_atom(const ast::Literal& l, Scope& scope, int atom_pos, std::vector<Step>& out, Plan& plan);
+  Step compile_atom(const ast::Literal& l, Scope& scope, int atom_pos, std::vector<Step>& out, Plan& plan,
+                    std::vector<PendingEquality>* pending = nullptr);
 
   const Analysis& analysis_;
   std::vector<Relation*> relations_;
   SymbolTable& symbols_;
+  bool existence_checks_ = false;  // compile_rule: atoms binding nothing stop at their first match
 };
 
 struct Range {
@@ -145,7 +157,7 @@ class Executor {
   std::vector<TupleId> matched_;
   const std::vector<Range>* ranges_ = nullptr;
   std::vector<Value> scratch_;
-  std::unordered_map<std::string, std::regex> regex_cache_;
+  std::unordered_map<std::string, Regex> regex_cache_;
 };
 
 }  // namespace restock::reasoner

@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 namespace restock::reasoner {
 
@@ -26,10 +27,22 @@ bool SymbolTable::find(std::string_view text, Value& id) const {
 
 namespace {
 
+// As Soufflé writes a float: nine significant digits (max_digits10 of a 32-bit float), so the
+// text reads back to the same value.
 std::string format_float(float f) {
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%g", static_cast<double>(f));
+  std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(f));
   return buf;
+}
+
+// The shortest of %g with 6 to 9 significant digits that reads back to the same float.
+std::string format_float_short(float f) {
+  char buf[64];
+  for (int precision = 6; precision < 9; ++precision) {
+    std::snprintf(buf, sizeof buf, "%.*g", precision, static_cast<double>(f));
+    if (std::strtof(buf, nullptr) == f) return buf;
+  }
+  return format_float(f);
 }
 
 }  // namespace
@@ -44,8 +57,13 @@ std::string format_value(Value v, BaseType type, const SymbolTable& symbols) {
   return "?";
 }
 
+std::string format_display(Value v, BaseType type, const SymbolTable& symbols) {
+  if (type == BaseType::Float) return format_float_short(as_float(v));
+  return format_value(v, type, symbols);
+}
+
 std::string format_literal(Value v, BaseType type, const SymbolTable& symbols) {
-  if (type != BaseType::Symbol) return format_value(v, type, symbols);
+  if (type != BaseType::Symbol) return format_display(v, type, symbols);
   std::string out = "\"";
   for (char c : symbols.text(v)) {
     if (c == '"' || c == '\\') out += '\\';

@@ -46,9 +46,13 @@ class SymbolTable {
   std::unordered_map<std::string_view, Value> ids_;
 };
 
-/// The value as Soufflé writes it in a .csv file (symbols unquoted).
+/// The value as Soufflé writes it in a .csv file (symbols unquoted; floats with nine significant
+/// digits, which read back to the same value).
 std::string format_value(Value v, BaseType type, const SymbolTable& symbols);
-/// The value as it is written in a program (symbols quoted).
+/// The value for people (query tables, the REPL): as format_value, but a float with the fewest
+/// digits (six to nine) that read back to the same value: 0.05, not 0.0500000007.
+std::string format_display(Value v, BaseType type, const SymbolTable& symbols);
+/// The value as it is written in a program (symbols quoted, floats as format_display).
 std::string format_literal(Value v, BaseType type, const SymbolTable& symbols);
 /// Parses a field of a fact file; false when it does not read as the type.
 bool parse_value(std::string_view field, BaseType type, SymbolTable& symbols, Value& out);
