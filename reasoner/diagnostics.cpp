@@ -1,5 +1,6 @@
 #include "reasoner/diagnostics.h"
 
+#include <algorithm>
 #include <sstream>
 
 namespace restock::reasoner {
@@ -69,8 +70,20 @@ std::string Diagnostics::format(const Diagnostic& d, bool with_source_line) cons
       if (begin == std::string::npos || begin > text.size()) return;
       std::size_t end = text.find('\n', begin);
       std::string line = text.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
-      out << "  " << line << "\n  ";
-      for (std::uint32_t c = 1; c < at.column && c - 1 < line.size(); ++c) out << (line[c - 1] == '\t' ? '\t' : ' ');
+      // A long line is quoted as a window around the column, with "..." where it is cut.
+      std::size_t column = at.column > 0 ? at.column - 1 : 0;
+      std::string prefix, suffix;
+      if (line.size() > kQuoteWidth) {
+        std::size_t from = column > kQuoteWidth / 2 ? column - kQuoteWidth / 2 : 0;
+        if (from > line.size()) from = line.size();
+        std::size_t to = std::min(line.size(), from + kQuoteWidth);
+        if (from > 0) prefix = "...";
+        if (to < line.size()) suffix = "...";
+        line = line.substr(from, to - from);
+        column -= from;
+      }
+      out << "  " << prefix << line << suffix << "\n  " << std::string(prefix.size(), ' ');
+      for (std::size_t c = 0; c < column && c < line.size(); ++c) out << (line[c] == '\t' ? '\t' : ' ');
       out << "^\n";
       return;
     }

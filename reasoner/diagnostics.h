@@ -47,6 +47,8 @@ class Diagnostics {
   /// Drop warnings (the CLI's -w).
   void set_warnings_enabled(bool enabled) { warnings_enabled_ = enabled; }
 
+  /// Lines longer than this are quoted as a window of this many characters around the column.
+  static constexpr std::size_t kQuoteWidth = 160;
   /// "file:line:col: error: message" with the source line and a caret under the column.
   std::string format(const Diagnostic& d, bool with_source_line = true) const;
   /// All diagnostics, in the order reported, each formatted.
