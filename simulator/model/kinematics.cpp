@@ -124,7 +124,12 @@ IkResult solve_ik(const SimTK::SimbodyMatterSubsystem& matter, const SimTK::Stat
 }
 
 SimTK::Transform top_down_pose(const SimTK::Vec3& position_ground_m, double yaw_rad) {
-  const Rotation rotation_ground_tcp = Rotation(yaw_rad, SimTK::ZAxis) * Rotation(SimTK::Pi, SimTK::XAxis);
+  // Columns are the TCP's axes in ground: x at the yaw, y = z cross x, z down (exactly orthonormal).
+  const double c = std::cos(yaw_rad), s = std::sin(yaw_rad);
+  const Rotation rotation_ground_tcp(SimTK::Mat33(c, s, 0,   //
+                                                  s, -c, 0,  //
+                                                  0, 0, -1),
+                                     true);
   return Transform(rotation_ground_tcp, position_ground_m);
 }
 
@@ -141,7 +146,12 @@ SimTK::Transform pose_base_tcp_home() {
   const double shoulder_x = 0.15, shoulder_z = 0.75, upper_arm = 0.55, forearm = 0.55, wrist_tcp = 0.24;
   const double x = shoulder_x + upper_arm * std::sin(q[1]) + forearm * std::sin(q[1] + q[2]);
   const double z = shoulder_z + upper_arm * std::cos(q[1]) + forearm * std::cos(q[1] + q[2]) - wrist_tcp;
-  return Transform(Rotation(SimTK::Pi, SimTK::YAxis), Vec3(x, 0, z));
+  // Pointing down with arm_joint_4 = arm_joint_6 = 0: the wrist pitch sum is pi about base y.
+  const Rotation rotation_base_tcp(SimTK::Mat33(-1, 0, 0,  //
+                                                0, 1, 0,   //
+                                                0, 0, -1),
+                                   true);
+  return Transform(rotation_base_tcp, Vec3(x, 0, z));
 }
 
 bool set_arm_home(const SimTK::SimbodyMatterSubsystem& matter, SimTK::State& state, const RobotModel& model) {

@@ -3,6 +3,7 @@
 // child of two joints, unsupported types and shapes), then with urdfdom for the values.
 #include "simulator/model/urdf.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -69,7 +70,10 @@ std::mutex& console_mutex() {
 
 // Where each named element of the file is, for messages that point at it.
 struct XmlIndex {
-  std::map<std::string, int> link_row, joint_row;
+  struct Place {
+    int row = 0, column = 0;
+  };
+  std::map<std::string, Place> link_row, joint_row;
 };
 
 class Loader {
@@ -95,11 +99,11 @@ class Loader {
   }
   reasoner::SourceLocation at_link(const std::string& name) const {
     auto it = index_.link_row.find(name);
-    return at(it == index_.link_row.end() ? 0 : it->second);
+    return it == index_.link_row.end() ? at(0) : at(it->second.row, it->second.column);
   }
   reasoner::SourceLocation at_joint(const std::string& name) const {
     auto it = index_.joint_row.find(name);
-    return at(it == index_.joint_row.end() ? 0 : it->second);
+    return it == index_.joint_row.end() ? at(0) : at(it->second.row, it->second.column);
   }
   void error(const reasoner::SourceLocation& where, std::string message) {
     diag_.error(where, std::move(message));
@@ -163,10 +167,10 @@ bool Loader::check_structure() {
       error(at(e->Row(), e->Column()), "<link> without a name");
       continue;
     }
-    auto [it, fresh] = index_.link_row.emplace(name, e->Row());
+    auto [it, fresh] = index_.link_row.emplace(name, XmlIndex::Place{e->Row(), e->Column()});
     if (!fresh) {
       error(at(e->Row(), e->Column()), "link '" + name + "' is defined twice");
-      diag_.note(at(it->second), "first definition of link '" + name + "'");
+      diag_.note(at(it->second.row, it->second.column), "first definition of link '" + name + "'");
       continue;
     }
     for (const char* kind : {"visual", "collision"}) {
@@ -192,7 +196,6 @@ bool Loader::check_structure() {
 
   struct JointInfo {
     std::string name, parent, child;
-    int row = 0;
   };
   std::vector<JointInfo> joints;
   static const std::set<std::string> kSupported = {"revolute", "continuous", "prismatic",
@@ -204,10 +207,10 @@ bool Loader::check_structure() {
       error(here, "<joint> without a name");
       continue;
     }
-    auto [it, fresh] = index_.joint_row.emplace(name, e->Row());
+    auto [it, fresh] = index_.joint_row.emplace(name, XmlIndex::Place{e->Row(), e->Column()});
     if (!fresh) {
       error(here, "joint '" + name + "' is defined twice");
-      diag_.note(at(it->second), "first definition of joint '" + name + "'");
+      diag_.note(at(it->second.row, it->second.column), "first definition of joint '" + name + "'");
       continue;
     }
     const std::string type = attribute(e, "type");
@@ -218,7 +221,7 @@ bool Loader::check_structure() {
                       "' (supported: revolute, continuous, prismatic, fixed, floating, planar)");
     }
     if (e->FirstChildElement("mimic")) diag_.warning(here, "joint '" + name + "': <mimic> is ignored");
-    JointInfo info{name, "", "", e->Row()};
+    JointInfo info{name, "", ""};
     for (const char* role : {"parent", "child"}) {
       const TiXmlElement* r = e->FirstChildElement(role);
       const std::string link = r ? attribute(r, "link") : "";
@@ -243,8 +246,8 @@ bool Loader::check_structure() {
   for (const JointInfo& j : joints) {
     auto [it, fresh] = parent_joint.emplace(j.child, &j);
     if (!fresh) {
-      error(at(j.row), "kinematic loop: link '" + j.child + "' is the child of joints '" + it->second->name +
-                           "' and '" + j.name + "'");
+      error(at_joint(j.name), "kinematic loop: link '" + j.child + "' is the child of joints '" + it->second->name +
+                                  "' and '" + j.name + "'");
     }
   }
   if (errors_ > 0) return false;
@@ -257,7 +260,7 @@ bool Loader::check_structure() {
         if (in_loop.insert(p->first).second) {
           std::string names;
           for (const std::string& n : chain) names += (names.empty() ? "'" : ", '") + n + "'";
-          error(at(joint->row), "kinematic loop through joints " + names + " (back to link '" + p->first + "')");
+          error(at_joint(joint->name), "kinematic loop through joints " + names + " (back to link '" + p->first + "')");
           for (const std::string& n : seen) in_loop.insert(n);
         }
         break;
@@ -266,12 +269,14 @@ bool Loader::check_structure() {
     }
   }
   if (errors_ > 0) return false;
-  std::vector<std::string> roots;
-  for (const auto& [link, row] : index_.link_row)
-    if (!parent_joint.count(link)) roots.push_back(link);
-  if (roots.size() > 1) {
-    error(at_link(roots[1]), "links '" + roots[0] + "' and '" + roots[1] +
-                                 "' both have no parent joint: the robot must be one tree with one root link");
+  // The first root in the file is the robot's; any other is a link no joint attaches.
+  std::vector<std::pair<int, std::string>> roots;
+  for (const auto& [link, place] : index_.link_row)
+    if (!parent_joint.count(link)) roots.emplace_back(place.row, link);
+  std::sort(roots.begin(), roots.end());
+  for (std::size_t i = 1; i < roots.size(); ++i) {
+    error(at_link(roots[i].second), "link '" + roots[i].second + "' is not attached to the tree of root link '" +
+                                        roots[0].second + "': no joint has it as its child");
   }
   return errors_ == 0;
 }
@@ -301,15 +306,21 @@ urdf::ModelInterfaceSharedPtr Loader::parse_values() {
     }
     return at(0);
   };
+  // One error per failed parse, at the first element a message names; urdfdom's messages go from
+  // the detail up to the element ("Unable to parse component [zero]", "Malformed ... joint [j]").
+  std::string failure;
+  reasoner::SourceLocation where = at(0);
   for (const auto& [level, text] : captured.messages) {
     if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR) {
-      if (!model) error(locate(text), "URDF: " + text);
+      failure += (failure.empty() ? "" : "; ") + text;
+      if (!where.known()) where = locate(text);
     } else {
       diag_.warning(locate(text), "URDF: " + text);
     }
   }
-  if (!exception.empty()) error(at(0), "URDF: " + exception);
-  if (!model && errors_ == 0) error(at(0), "URDF: the file does not describe a robot model");
+  if (!exception.empty()) failure += (failure.empty() ? "" : "; ") + exception;
+  if (!model)
+    error(where, "URDF: " + (failure.empty() ? std::string("the file does not describe a robot model") : failure));
   return model;
 }
 
@@ -368,7 +379,9 @@ bool Loader::check_inertias(const urdf::ModelInterface& model) {
       continue;
     }
     if (in.mass < 0) {
-      error(at_link(name), "link '" + name + "': negative mass " + std::to_string(in.mass) + " kg");
+      std::ostringstream text;
+      text << "link '" << name << "': negative mass " << in.mass << " kg";
+      error(at_link(name), text.str());
       continue;
     }
     if (in.mass == 0) continue;  // treated as a massless link, judged when bodies are formed

@@ -30,7 +30,10 @@ struct Joint {
   std::string name, parent_link, child_link;
   Type type = Type::Revolute;
   SimTK::MobilizedBodyIndex body;  // the mobilized body this joint moves (the child's)
-  int nq = 1;                      // generalized coordinates of the mobilizer (Planar 3, Free 7)
+  // Generalized coordinates of the mobilizer: Planar 3 (rotation about the axis, then x and y of the
+  // joint frame; for an axis other than z, x and y are Simbody's choice), Free 7 (quaternion, then
+  // position).
+  int nq = 1;
   int nu = 1;
   bool limited = false;         // revolute and prismatic with lower < upper
   double lower = 0, upper = 0;  // rad or m

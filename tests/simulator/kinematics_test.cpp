@@ -348,6 +348,7 @@ TEST(InverseKinematics, ClampsLimitedJointsAndLeavesContinuousOnesUnbounded) {
   const std::string path = ::testing::TempDir() + "restock_two_link_" + std::to_string(::getpid()) + ".urdf";
   std::ofstream(path) << kTwoLink;
   auto r = load_robot(path);
+  std::remove(path.c_str());
   ASSERT_TRUE(r);
   const std::vector<int> joints = {r->model.joint_index("shoulder"), r->model.joint_index("elbow")};
   IkOptions position_only;

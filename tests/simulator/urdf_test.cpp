@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <memory>
 #include <regex>
@@ -45,7 +46,10 @@ std::string write_temp(const std::string& name, const std::string& text) {
 }
 
 std::unique_ptr<Loaded> load_text(const std::string& name, const std::string& text, const UrdfOptions& options = {}) {
-  return load(write_temp(name, text), options);
+  const std::string path = write_temp(name, text);
+  auto loaded = load(path, options);
+  std::remove(path.c_str());
+  return loaded;
 }
 
 // Eigenvalues of a symmetric 3x3 matrix (closed form), ascending.
@@ -327,6 +331,56 @@ TEST(HandWritten, MasslessLinksFixedToTheGroundAreAccepted) {
   EXPECT_EQ(r->model->link("tag")->body, r->model->link("wheel")->body);
 }
 
+TEST(HandWritten, SkewAxesFloatingAndPlanarJoints) {
+  const char* const text = R"(<robot name="r">
+  <link name="world"/>
+  <joint name="skew_pin" type="revolute"><parent link="world"/><child link="a"/><origin xyz="0.1 0.2 0.3" rpy="0.3 -0.2 0.1"/>
+    <axis xyz="1 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <link name="a"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <joint name="skew_slider" type="prismatic"><parent link="a"/><child link="b"/><origin xyz="0 0 0.5"/>
+    <axis xyz="0 -0.6 0.8"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <link name="b"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <joint name="float" type="floating"><parent link="world"/><child link="c"/><origin xyz="1 0 0"/></joint>
+  <link name="c"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <joint name="plane" type="planar"><parent link="world"/><child link="d"/><origin xyz="0 0 2"/><axis xyz="0 0 1"/></joint>
+  <link name="d"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+</robot>)";
+  auto r = load_text("skew", text);
+  ASSERT_TRUE(r->model) << r->diag.format_all();
+  const RobotModel& m = *r->model;
+  EXPECT_EQ(m.joint("float")->type, Joint::Type::Floating);
+  EXPECT_EQ(m.joint("float")->nq, 7);
+  EXPECT_EQ(m.joint("float")->nu, 6);
+  EXPECT_EQ(m.joint("plane")->nq, 3);
+  SimTK::State state = r->system.realizeTopology();
+  const double pin_q = 0.7, slider_q = 0.25;
+  r->matter.getMobilizedBody(m.joint("skew_pin")->body).setOneQ(state, SimTK::MobilizerQIndex(0), pin_q);
+  r->matter.getMobilizedBody(m.joint("skew_slider")->body).setOneQ(state, SimTK::MobilizerQIndex(0), slider_q);
+  // Planar coordinates: rotation about the axis, then x and y of the joint frame.
+  const SimTK::MobilizedBody& plane = r->matter.getMobilizedBody(m.joint("plane")->body);
+  plane.setOneQ(state, SimTK::MobilizerQIndex(0), 0.5);
+  plane.setOneQ(state, SimTK::MobilizerQIndex(1), 1.0);
+  plane.setOneQ(state, SimTK::MobilizerQIndex(2), -2.0);
+  r->system.realize(state, SimTK::Stage::Position);
+
+  // URDF rpy: fixed-axis roll about x, pitch about y, yaw about z, i.e. R = Rz(yaw) Ry(pitch) Rx(roll).
+  const Rotation rpy = Rotation(0.1, SimTK::ZAxis) * Rotation(-0.2, SimTK::YAxis) * Rotation(0.3, SimTK::XAxis);
+  const Transform expected_a =
+      Transform(rpy, Vec3(0.1, 0.2, 0.3)) * Transform(Rotation(pin_q, SimTK::UnitVec3(Vec3(1, 1, 0))));
+  const Transform expected_b = expected_a * Transform(Vec3(0, 0, 0.5) + slider_q * Vec3(0, -0.6, 0.8));
+  const Transform a = r->matter.getMobilizedBody(m.link("a")->body).getBodyTransform(state);
+  const Transform b = r->matter.getMobilizedBody(m.link("b")->body).getBodyTransform(state);
+  EXPECT_NEAR((a.p() - expected_a.p()).norm(), 0, 1e-12);
+  EXPECT_NEAR((~a.R() * expected_a.R()).convertRotationToAngleAxis()[0], 0, 1e-9);
+  EXPECT_NEAR((b.p() - expected_b.p()).norm(), 0, 1e-12);
+  EXPECT_NEAR((~b.R() * expected_b.R()).convertRotationToAngleAxis()[0], 0, 1e-9);
+  const Transform d = plane.getBodyTransform(state);
+  EXPECT_NEAR((d.p() - Vec3(1.0, -2.0, 2)).norm(), 0, 1e-12);
+  EXPECT_NEAR((~d.R() * Rotation(0.5, SimTK::ZAxis)).convertRotationToAngleAxis()[0], 0, 1e-9);
+  const Transform c = r->matter.getMobilizedBody(m.link("c")->body).getBodyTransform(state);
+  EXPECT_NEAR((c.p() - Vec3(1, 0, 0)).norm(), 0, 1e-12);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Bad files: refused, with the element named and the file in the location, no crash.
 
@@ -339,6 +393,7 @@ struct BadCase {
 void expect_refused(const BadCase& c) {
   const std::string path = write_temp(c.name, c.text);
   auto r = load(path);
+  std::remove(path.c_str());
   EXPECT_FALSE(r->model) << c.name;
   ASSERT_TRUE(r->diag.has_errors()) << c.name;
   const std::string all = r->diag.format_all(false);
@@ -456,7 +511,9 @@ TEST(BadFiles, DuplicateNames) {
 }
 
 TEST(BadFiles, TwoRoots) {
-  expect_refused({"two_roots", std::string(kHead) + massive_link("a") + "</robot>\n", {"'a'", "one root link"}});
+  expect_refused({"two_roots",
+                  std::string(kHead) + massive_link("a") + "</robot>\n",
+                  {"link 'a' is not attached to the tree of root link 'world'"}});
 }
 
 TEST(BadFiles, LimitsReversed) {
@@ -475,8 +532,7 @@ TEST(BadFiles, BadNumber) {
                       "  <joint name=\"j_a\" type=\"revolute\"><parent link=\"world\"/><child link=\"a\"/>"
                       "<origin xyz=\"0 zero 0\"/><axis xyz=\"0 0 1\"/>"
                       "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>\n</robot>\n",
-                  {"URDF:"},
-                  /*has_line=*/false});
+                  {"URDF:", "joint [j_a]", "[zero]"}});
 }
 
 TEST(BadFiles, UnparsableXml) {
