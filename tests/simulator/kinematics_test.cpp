@@ -212,7 +212,8 @@ struct GridStats {
 // IK from home to every target of the grid, with the base at `pose_ground_base`; targets in the
 // base frame.
 GridStats solve_grid(Robot& r, double yaw, double x, double y, const std::vector<double>& xs,
-                     const std::vector<double>& ys, const std::vector<double>& zs, const std::vector<double>& yaws) {
+                     const std::vector<double>& ys, const std::vector<double>& zs, const std::vector<double>& yaws,
+                     const IkOptions& options = {}) {
   r.set_base(yaw, x, y);
   EXPECT_TRUE(set_arm_home(r.matter, r.state, r.model));
   const Transform pose_ground_base = r.pose("base_link");
@@ -225,7 +226,7 @@ GridStats solve_grid(Robot& r, double yaw, double x, double y, const std::vector
         for (double tyaw : yaws) {
           const Transform target = pose_ground_base * top_down_pose(Vec3(tx, ty, tz), tyaw);
           const auto start = std::chrono::steady_clock::now();
-          const IkResult result = solve_ik(r.matter, r.state, r.model, tcp, joints, target);
+          const IkResult result = solve_ik(r.matter, r.state, r.model, tcp, joints, target, options);
           stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
           ++stats.solves;
           stats.max_iterations = std::max(stats.max_iterations, result.iterations);
@@ -249,8 +250,8 @@ GridStats solve_grid(Robot& r, double yaw, double x, double y, const std::vector
           const Transform reached = pose_ground_link(r.matter, check, tcp);
           const double position_error = (reached.p() - target.p()).norm();
           const double orientation_error = rotation_angle(reached.R(), target.R());
-          EXPECT_LE(position_error, 1e-4) << where;
-          EXPECT_LE(orientation_error, 1e-3) << where;
+          EXPECT_LE(position_error, options.position_tolerance_m) << where;
+          EXPECT_LE(orientation_error, options.orientation_tolerance_rad * (1 + 1e-6)) << where;
           stats.max_position_error_m = std::max(stats.max_position_error_m, position_error);
           stats.max_orientation_error_rad = std::max(stats.max_orientation_error_rad, orientation_error);
         }
@@ -287,6 +288,18 @@ TEST(InverseKinematics, ReachesBeyondTheTableWithMargin) {
   const GridStats s = solve_grid(*r, 2.3, -1.0, 4.0, {0.41, 0.89}, {-0.44, 0.44}, {0.74, 1.01}, kYaws);
   print("margin corners", s);
   EXPECT_EQ(s.failures, 0);
+}
+
+TEST(InverseKinematics, ConvergesFurtherWhenAsked) {
+  auto r = load_robot();
+  ASSERT_TRUE(r);
+  IkOptions tight;
+  tight.position_tolerance_m = 1e-8;
+  tight.orientation_tolerance_rad = 1e-7;
+  const GridStats s = solve_grid(*r, 0, 0, 0, {0.45, 0.85}, {-0.4, 0, 0.4}, {0.75, 0.97}, {0, SimTK::Pi}, tight);
+  print("tight tolerance", s);
+  EXPECT_EQ(s.failures, 0);
+  EXPECT_LE(s.max_position_error_m, 1e-8);
 }
 
 TEST(InverseKinematics, PositionOnlyAndUnreachable) {
