@@ -13,7 +13,7 @@ target_include_directories(restock_queries PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(nlohmann_json REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBEDIT REQUIRED IMPORTED_TARGET libedit)
-target_link_libraries(restock_queries PUBLIC restock_reasoner restock_knowledge restock_planner CLI11::CLI11
+target_link_libraries(restock_queries PUBLIC restock_reasoner restock_knowledge restock_planner restock_simulator CLI11::CLI11
                       PRIVATE fmt::fmt nlohmann_json::nlohmann_json PkgConfig::LIBEDIT restock_warnings)
 
 add_executable(restock main.cpp)

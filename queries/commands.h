@@ -17,6 +17,7 @@ enum ExitCode : int {
   kNoPlan = 4,       // plan: the problem has no solution (the search space is exhausted)
   kTimeOut = 5,      // plan: no plan within the time limit
   kInvalidPlan = 6,  // validate: the plan is not valid (and plan: the planner's plan failed validation)
+  kExecutionFailed = 7,  // run: the simulated robot did not bring every product to its table
 };
 
 using Runner = std::function<int()>;

@@ -46,7 +46,8 @@ double nice_step(double span) {
 }  // namespace
 
 std::string gantt_svg(const planner::Plan& plan, const std::vector<std::string>& robots,
-                      const std::set<std::string>& products, const std::string& title) {
+                      const std::set<std::string>& products, const std::string& title,
+                      const planner::Plan* executed) {
   std::vector<std::string> rows = robots;
   auto row_of = [&](const planner::PlanStep& s) -> std::size_t {
     for (const auto& a : s.args)
@@ -58,8 +59,8 @@ std::string gantt_svg(const planner::Plan& plan, const std::vector<std::string>&
   for (const auto& s : plan.steps) other = other || row_of(s) == robots.size();
   if (other) rows.push_back("(no robot)");
 
-  const double makespan = std::max(plan.makespan(), 1e-6);
-  const int left = 110, right = 30, top = 50, row_h = 46, bar_h = 34, width = 1100;
+  const double makespan = std::max({plan.makespan(), executed ? executed->makespan() : 0.0, 1e-6});
+  const int left = 110, right = 30, top = 50, row_h = executed ? 58 : 46, bar_h = 34, width = 1100;
   const double scale = (width - left - right) / makespan;
   const int height = top + static_cast<int>(rows.size()) * row_h + 70;
   std::string svg = fmt::format(
@@ -117,6 +118,22 @@ std::string gantt_svg(const planner::Plan& plan, const std::vector<std::string>&
                            y + 26, escape(shown));
     }
     svg += "  </g>\n";
+  }
+  if (executed) {
+    for (const auto& s : executed->steps) {
+      std::size_t r = row_of(s);
+      int y = top + static_cast<int>(r) * row_h + (46 - bar_h) / 2 + bar_h + 3;
+      std::string full = "(" + s.action;
+      for (const auto& a : s.args) full += " " + a;
+      full += ")";
+      svg += fmt::format(
+          "  <rect class=\"executed\" x=\"{:.2f}\" y=\"{}\" width=\"{:.2f}\" height=\"9\" fill=\"{}\" "
+          "fill-opacity=\"0.55\" stroke=\"#333333\" stroke-width=\"0.5\"><title>executed {:.3f}: {}  "
+          "[{:.3f}]</title></rect>\n",
+          left + s.time * scale, y, std::max(s.duration * scale, 2.0), colour(s.action), s.time, escape(full),
+          s.duration);
+    }
+    legend["(thin lane: executed)"] = "#bbbbbb";
   }
   int lx = left;
   int ly = height - 14;

@@ -10,8 +10,11 @@
 namespace restock::queries {
 
 /// `robots` name the rows (an action belongs to the first robot among its arguments; actions of
-/// no robot get a row of their own); `products` are the arguments worth naming on a bar.
+/// no robot get a row of their own); `products` are the arguments worth naming on a bar. With
+/// `executed` (the actions as the simulated robot carried them out), each row shows the planned
+/// bars above and the executed ones in a thin lane below.
 std::string gantt_svg(const planner::Plan& plan, const std::vector<std::string>& robots,
-                      const std::set<std::string>& products, const std::string& title);
+                      const std::set<std::string>& products, const std::string& title,
+                      const planner::Plan* executed = nullptr);
 
 }  // namespace restock::queries

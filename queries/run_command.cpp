@@ -1,8 +1,10 @@
-// `restock run`: the main job. Loads a store's knowledge, prints where each product goes and why,
-// plans its restocking, validates and prints the plan, and writes a run folder.
+// `restock run`: the main job, in stages: load the store's knowledge, derive where each product
+// goes and why, plan its restocking (validated), execute the plan in simulation (unless --no-sim),
+// and report in a run folder.
 //
-// The run folder (--out, default runs/<timestamp>/) holds problem.pddl, domain.pddl, plan.txt,
-// summary.json and gantt.svg; the simulator adds frames/ and log.txt beside them.
+// The run folder (--out, default runs/<timestamp>/, never overwritten) holds problem.pddl,
+// domain.pddl, plan.txt, summary.json and gantt.svg; a simulated run adds log.txt,
+// trajectory.csv, final_state.json and frames/ (a top-down map after each action).
 #include <chrono>
 #include <ctime>
 #include <filesystem>
@@ -24,6 +26,7 @@
 #include "queries/format.h"
 #include "queries/gantt.h"
 #include "reasoner/knowledge/store.h"
+#include "simulator/dispatch/executor.h"
 
 namespace restock::queries {
 
@@ -33,9 +36,10 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 struct RunOptions {
-  std::string store, out, style = "clean";
+  std::string store, out, style = "clean", scenario;
   double time_limit = 10;
-  bool quiet = false;
+  bool quiet = false, simulate = true, maps = true;
+  int max_replans = 3;
 };
 
 std::string timestamp() {
@@ -118,7 +122,7 @@ int run(const RunOptions& o) {
   }
   planner::SearchOptions options;
   options.time_limit_s = o.time_limit;
-  prepare_last_search(options);
+  if (!o.simulate) prepare_last_search(options);  // a simulated run may replan: searches after this one
   auto solution = planner::solve(domain, problem, options, diag);
   std::cerr << diag.format_all();
   if (!solution) return kInputError;
@@ -136,6 +140,8 @@ int run(const RunOptions& o) {
   // 3. The run folder.
   fs::path dir = o.out.empty() ? fs::path("runs") / timestamp() : fs::path(o.out);
   std::error_code ec;
+  if (o.out.empty())  // two runs in one second: the second gets its own folder
+    for (int n = 2; fs::exists(dir, ec); ++n) dir = fs::path("runs") / (timestamp() + "-" + std::to_string(n));
   fs::create_directories(dir, ec);
   if (ec) {
     std::cerr << "restock run: cannot create the run folder '" << dir.string() << "': " << ec.message() << "\n";
@@ -160,9 +166,72 @@ int run(const RunOptions& o) {
   std::vector<std::string> robots;
   for (const auto& r : store->world().robots) robots.push_back(r.name);
   std::set<std::string> product_set(products.begin(), products.end());
+
+  // 4. Execution in simulation: the robot carries the plan out, weighs what it lifts, and the
+  // knowledge base replans when what it finds disagrees.
+  std::optional<simulator::dispatch::ExecutionResult> executed;
+  bool simulate = o.simulate && solution->valid() && style == planner::DomainStyle::Clean;
+  if (o.simulate && solution->valid() && style != planner::DomainStyle::Clean)
+    std::cerr << "restock run: the simulation executes clean-domain plans; the POPF-style plan is not executed\n";
+  if (simulate) {
+    simulator::dispatch::Scenario scenario;
+    if (!o.scenario.empty()) {
+      auto loaded = simulator::dispatch::load_scenario(o.scenario, diag);
+      std::cerr << diag.format_all();
+      diag.clear();
+      if (!loaded) return kInputError;
+      scenario = *loaded;
+    }
+    simulator::dispatch::ExecuteOptions eo;
+    eo.run_dir = dir.string();
+    eo.maps = o.maps;
+    eo.max_replans = o.max_replans;
+    eo.plan_time_limit_s = o.time_limit;
+    if (!o.quiet) eo.progress = [](const std::string& line) { std::cout << "  " << line << "\n" << std::flush; };
+    std::cout << "\nExecution (simulated):\n";
+    executed = simulator::dispatch::execute(*store, solution->plan, scenario, eo, diag);
+    std::cerr << diag.format_all();
+    diag.clear();
+    if (!executed) return kInputError;
+    std::string log_text;
+    for (const auto& line : executed->log) log_text += line + "\n";
+    write("log.txt", log_text);
+    nlohmann::json final_products = nlohmann::json::array();
+    for (const auto& p : executed->products)
+      final_products.push_back({{"tag", p.tag}, {"table", p.place}, {"x", p.x_m}, {"y", p.y_m}, {"z", p.z_m},
+                                {"resting", p.resting}});
+    nlohmann::json final_state = {{"products", final_products},
+                                  {"sim_seconds", executed->sim_seconds},
+                                  {"wall_seconds", executed->wall_seconds},
+                                  {"replans", executed->replans},
+                                  {"completed", executed->completed}};
+    if (!executed->stop_reason.empty()) final_state["stop_reason"] = executed->stop_reason;
+    write("final_state.json", final_state.dump(2) + "\n");
+    std::cout << "\nFinal state (from the physics):\n";
+    std::vector<std::vector<std::string>> rows = {{"Product", "Rests on", "x", "y", "z", "At rest"}};
+    for (const auto& p : executed->products)
+      rows.push_back({p.tag, p.place, fmt::format("{:.3f}", p.x_m), fmt::format("{:.3f}", p.y_m),
+                      fmt::format("{:.3f}", p.z_m), p.resting ? "yes" : "no"});
+    print_aligned(std::cout, rows, "  ", true);
+    std::cout << fmt::format("  {:.1f} s simulated in {:.1f} s ({:.1f}x real time), {} replan{}\n",
+                             executed->sim_seconds, executed->wall_seconds,
+                             executed->sim_seconds / std::max(executed->wall_seconds, 1e-9), executed->replans,
+                             executed->replans == 1 ? "" : "s");
+    if (!executed->completed) {
+      std::cerr << "restock run: error: the simulated robot did not reach every goal"
+                << (executed->stop_reason.empty() ? "" : ": " + executed->stop_reason) << "\n";
+      if (status == kOk) status = kExecutionFailed;
+    }
+  }
+  planner::Plan executed_plan;
+  if (executed)
+    for (const auto& a : executed->actions)
+      executed_plan.steps.push_back({a.start_s, a.action, a.args, a.end_s - a.start_s, {}});
   write("gantt.svg",
         gantt_svg(solution->plan, robots, product_set,
-                  fmt::format("restock plan for store '{}': makespan {:.3f}", store->name(), solution->makespan)));
+                  fmt::format("restock plan for store '{}': makespan {:.3f}{}", store->name(), solution->makespan,
+                              executed ? fmt::format(", executed in {:.3f} s", executed->sim_seconds) : ""),
+                  executed ? &executed_plan : nullptr));
   nlohmann::json summary;
   summary["store"] = {{"name", store->name()}, {"manifest", store->manifest()}};
   summary["domain"] = planner::domain_style_name(style);
@@ -205,9 +274,31 @@ int run(const RunOptions& o) {
   summary["timings_s"] = {{"knowledge", seconds(t0, t_knowledge)},
                           {"planning", seconds(t_knowledge, t_plan)},
                           {"total", seconds(t0, Clock::now())}};
-  summary["files"] = {"problem.pddl", "domain.pddl", "plan.txt", "summary.json", "gantt.svg"};
+  std::vector<std::string> files = {"problem.pddl", "domain.pddl", "plan.txt", "summary.json", "gantt.svg"};
+  if (executed) {
+    nlohmann::json actions = nlohmann::json::array();
+    for (const auto& a : executed->actions)
+      actions.push_back({{"robot", a.robot},
+                         {"action", a.text},
+                         {"planned_start", a.planned_start_s},
+                         {"planned_duration", a.planned_duration_s},
+                         {"start", a.start_s},
+                         {"duration", a.end_s - a.start_s},
+                         {"outcome", a.outcome}});
+    summary["execution"] = {{"completed", executed->completed},
+                            {"sim_seconds", executed->sim_seconds},
+                            {"wall_seconds", executed->wall_seconds},
+                            {"real_time_factor", executed->sim_seconds / std::max(executed->wall_seconds, 1e-9)},
+                            {"replans", executed->replans},
+                            {"max_tcp_error_m", executed->max_tcp_error_m},
+                            {"actions", actions}};
+    for (const char* f : {"log.txt", "trajectory.csv", "final_state.json", "frames/"}) files.push_back(f);
+  }
+  summary["files"] = files;
   write("summary.json", summary.dump(2) + "\n");
-  std::cout << "\nRun folder: " << dir.string() << " (problem.pddl, domain.pddl, plan.txt, summary.json, gantt.svg)\n";
+  std::string file_list;
+  for (const auto& f : files) file_list += (file_list.empty() ? "" : ", ") + f;
+  std::cout << "\nRun folder: " << dir.string() << " (" << file_list << ")\n";
   if (status == kOk && knowledge_errors) status = kInputError;
   if (status == kOk && store->input_had_errors()) status = kInputError;
   return status;
@@ -222,9 +313,16 @@ Runner add_run_command(CLI::App& app) {
   cmd->add_option("--store", o->store, "Store folder (holding store.yaml); default: the shipped default store");
   cmd->add_option("--out", o->out, "Run folder (default: runs/<timestamp>)");
   cmd->add_option("--domain", o->style, "clean or popf-style (the report's domain)")->capture_default_str();
-  cmd->add_option("--time-limit", o->time_limit, "Seconds of CPU for planning")
+  cmd->add_option("--time-limit", o->time_limit, "Seconds of CPU for planning (and for each replan)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  cmd->add_flag("--no-sim", [o](std::int64_t) { o->simulate = false; }, "Plan only: do not execute in simulation");
+  cmd->add_option("--scenario", o->scenario,
+                  "YAML file of differences to inject (true masses, missing products, sensor noise)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--max-replans", o->max_replans, "Replans allowed before the run stops")->capture_default_str();
+  cmd->add_flag("--no-maps", [o](std::int64_t) { o->maps = false; }, "No map PNG after each action");
+  cmd->add_flag("-q,--quiet", o->quiet, "No progress line per action");
   return [cmd, o]() -> int {
     if (!cmd->parsed()) return -1;
     return run(*o);

@@ -1,0 +1,1009 @@
+#include "simulator/dispatch/executor.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cmath>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <random>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include "planner/kb_problem.h"
+#include "planner/pddl/parser.h"
+#include "planner/solve.h"
+#include "simulator/control/controllers.h"
+#include "simulator/model/kinematics.h"
+#include "simulator/report/map.h"
+#include "simulator/world/scene.h"
+
+namespace restock::simulator::dispatch {
+
+namespace fs = std::filesystem;
+using SimTK::Rotation;
+using SimTK::State;
+using SimTK::Transform;
+using SimTK::Vec3;
+
+std::optional<Scenario> load_scenario(const std::string& path, reasoner::Diagnostics& diag) {
+  auto file = std::make_shared<const std::string>(path);
+  auto at = [&](const YAML::Node& n) {
+    YAML::Mark m = n.Mark();
+    return reasoner::SourceLocation{file, static_cast<std::uint32_t>(m.line + 1),
+                                    static_cast<std::uint32_t>(m.column + 1)};
+  };
+  Scenario s;
+  s.file = path;
+  YAML::Node doc;
+  try {
+    doc = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    diag.error({file, 0, 0}, "cannot read the scenario file");
+    return std::nullopt;
+  } catch (const YAML::ParserException& e) {
+    diag.error({file, static_cast<std::uint32_t>(e.mark.line + 1), static_cast<std::uint32_t>(e.mark.column + 1)},
+               "YAML syntax error: " + e.msg);
+    return std::nullopt;
+  }
+  if (doc.IsNull()) return s;
+  if (!doc.IsMap()) {
+    diag.error(at(doc), "a scenario is a map {true_mass_kg, missing, weighing_noise_kg, seed}");
+    return std::nullopt;
+  }
+  bool ok = true;
+  auto number = [&](const YAML::Node& n, const std::string& what, double& out) {
+    try {
+      out = n.as<double>();
+      if (std::isfinite(out) && out >= 0) return true;
+    } catch (const YAML::Exception&) {
+    }
+    diag.error(at(n), what + " must be a non-negative number");
+    ok = false;
+    return false;
+  };
+  for (const auto& kv : doc) {
+    std::string key = kv.first.as<std::string>();
+    const YAML::Node& v = kv.second;
+    if (key == "true_mass_kg") {
+      if (!v.IsMap()) {
+        diag.error(at(v), "'true_mass_kg' must map product tags to kilograms");
+        ok = false;
+        continue;
+      }
+      for (const auto& m : v) {
+        double kg = 0;
+        if (number(m.second, "the true mass of '" + m.first.as<std::string>() + "'", kg)) {
+          if (kg <= 0) {
+            diag.error(at(m.second), "the true mass of '" + m.first.as<std::string>() + "' must be positive");
+            ok = false;
+          }
+          s.true_mass_kg[m.first.as<std::string>()] = kg;
+        }
+      }
+    } else if (key == "missing") {
+      if (!v.IsSequence()) {
+        diag.error(at(v), "'missing' must be a list of product tags");
+        ok = false;
+        continue;
+      }
+      for (const auto& tag : v) s.missing.insert(tag.as<std::string>());
+    } else if (key == "weighing_noise_kg") {
+      number(v, "'weighing_noise_kg'", s.weighing_noise_kg);
+    } else if (key == "pose_noise_m") {
+      number(v, "'pose_noise_m'", s.pose_noise_m);
+    } else if (key == "seed") {
+      double seed = 0;
+      if (number(v, "'seed'", seed)) s.seed = static_cast<unsigned>(seed);
+    } else {
+      diag.error(at(kv.first), "unknown key '" + key +
+                                   "' in the scenario (expected true_mass_kg, missing, weighing_noise_kg, "
+                                   "pose_noise_m, seed)");
+      ok = false;
+    }
+  }
+  if (!ok) return std::nullopt;
+  return s;
+}
+
+namespace {
+
+std::string real(double v) { return fmt::format("{:.6g}", v); }
+
+std::string dl_symbol(const std::string& s) { return "\"" + s + "\""; }
+
+/// One phase of an arm action: the joint targets it moves to and when it ends.
+struct Phase {
+  std::string name;
+  double end_s = 0;
+  std::vector<double> arm_q;  // target of the arm joints (empty: hold)
+  double finger_q = -1;       // target opening of each finger (negative: hold)
+};
+
+/// What a robot is doing now.
+struct Activity {
+  bool busy = false;
+  planner::PlanStep step;
+  double planned_start_s = 0;
+  double start_s = 0;
+  std::deque<Phase> phases;
+  std::string product, table;
+  int slot = -1;
+  std::vector<double> weigh_samples;
+  ActionRecord record;
+};
+
+class Executor {
+ public:
+  Executor(knowledge::Store& store, const Scenario& scenario, const ExecuteOptions& options,
+           reasoner::Diagnostics& diag)
+      : store_(store), engine_(store.engine()), scenario_(scenario), options_(options), diag_(diag),
+        rng_(scenario.seed) {}
+
+  bool set_up();
+  std::optional<ExecutionResult> run(const planner::Plan& plan);
+
+ private:
+  // Knowledge base access.
+  bool holds(const std::string& query);
+  std::vector<std::vector<std::string>> answers(const std::string& query);
+  void tell(const std::string& relation, const std::vector<std::string>& fields, bool assert_it,
+            std::vector<std::string>& changes);
+  void evaluate(std::vector<std::string>& changes);
+  std::string goal_table(const std::string& product);
+
+  // Simulation.
+  void step_to(double t);
+  void reinitialize();
+  void sleep_resting_products();
+  SimTK::Transform pose_ground_tcp(std::size_t robot, const State& state) const;
+  std::optional<std::vector<double>> solve_arm(std::size_t robot, const Transform& target, const std::vector<double>& seed,
+                                               double* error_m = nullptr);
+  std::vector<double> arm_q(std::size_t robot) const;
+  void start_joint_moves(std::size_t robot, const std::vector<double>& q, double finger_q, double duration_s);
+  Transform slot_pose(const knowledge::Table& table, int slot);
+  Transform grasp_orientation_pose(std::size_t robot, const Vec3& p, double product_yaw) const;
+  bool check_reach();
+
+  // Dispatch.
+  void load_plan(const planner::Plan& plan, double offset_s);
+  bool start_action(std::size_t robot, const planner::PlanStep& step, double planned_start);
+  void advance(std::size_t robot);
+  void finish(std::size_t robot, const std::string& outcome);
+  void replan_needed(const std::string& reason);
+  bool replan();
+  void record_trajectory();
+  void write_map(const std::string& caption);
+  void log(const std::string& line);
+  std::size_t robot_index(const std::string& name) const;
+
+  knowledge::Store& store_;
+  reasoner::Engine& engine_;
+  const Scenario& scenario_;
+  ExecuteOptions options_;
+  reasoner::Diagnostics& diag_;
+  std::mt19937 rng_;
+
+  std::vector<world::ProductSpec> specs_;
+  std::unique_ptr<world::Scene> scene_;
+  std::unique_ptr<control::Controllers> controllers_;
+  std::unique_ptr<SimTK::Integrator> integrator_;
+  std::vector<std::deque<std::pair<planner::PlanStep, double>>> queues_;  // per robot: step, planned start
+  std::vector<Activity> activities_;
+  std::map<std::string, double> listed_mass_;
+  std::map<std::string, double> quiet_s_;  // how long each product has been still
+  std::set<std::pair<std::string, int>> reserved_;
+  std::string replan_reason_;
+  ExecutionResult result_;
+  std::ofstream trajectory_;
+  double next_trajectory_s_ = 0;
+  int map_count_ = 0;
+};
+
+bool Executor::holds(const std::string& query) {
+  auto r = engine_.query(query);
+  if (!r) {
+    engine_.diagnostics().clear();
+    return false;
+  }
+  return !r->rows.empty();
+}
+
+std::vector<std::vector<std::string>> Executor::answers(const std::string& query) {
+  std::vector<std::vector<std::string>> out;
+  auto r = engine_.query(query);
+  if (!r) {
+    engine_.diagnostics().clear();
+    return out;
+  }
+  for (const auto& row : r->rows) {
+    std::vector<std::string> line;
+    for (std::size_t i = 0; i < row.size(); ++i) line.push_back(engine_.format_value(row[i], r->types[i]));
+    out.push_back(line);
+  }
+  return out;
+}
+
+void Executor::tell(const std::string& relation, const std::vector<std::string>& fields, bool assert_it,
+                    std::vector<std::string>& changes) {
+  std::string atom = relation + "(";
+  for (std::size_t i = 0; i < fields.size(); ++i) atom += (i ? ", " : "") + fields[i];
+  atom += ")";
+  std::vector<std::string> plain;
+  for (const auto& f : fields) plain.push_back(f.size() > 1 && f.front() == '"' ? f.substr(1, f.size() - 2) : f);
+  bool ok = assert_it ? engine_.add_fact(relation, plain, "simulation") : engine_.retract_fact(relation, plain);
+  engine_.diagnostics().clear();
+  if (ok) changes.push_back((assert_it ? "+" : "-") + atom);
+}
+
+void Executor::evaluate(std::vector<std::string>& changes) {
+  (void)changes;
+  if (!engine_.evaluate()) {
+    log("knowledge base: evaluation failed: " + engine_.diagnostics().format_all(false));
+    engine_.diagnostics().clear();
+  }
+}
+
+std::string Executor::goal_table(const std::string& product) {
+  auto rows = answers("goal_on(" + dl_symbol(product) + ", T)");
+  return rows.empty() ? "" : rows[0][0];
+}
+
+std::size_t Executor::robot_index(const std::string& name) const {
+  for (std::size_t i = 0; i < scene_->robots().size(); ++i)
+    if (scene_->robots()[i].name == name) return i;
+  return scene_->robots().size();
+}
+
+void Executor::log(const std::string& line) {
+  double t = integrator_ ? integrator_->getTime() : 0.0;
+  result_.log.push_back(fmt::format("{:9.3f}  {}", t, line));
+}
+
+Transform Executor::slot_pose(const knowledge::Table& table, int slot) {
+  auto rows = answers("slot(" + dl_symbol(table.name) + ", " + std::to_string(slot) + ", X, Y)");
+  double x = rows.empty() ? 0 : std::stod(rows[0][0]), y = rows.empty() ? 0 : std::stod(rows[0][1]);
+  Transform top = world::Scene::pose_ground_table_top(table);
+  return top * Transform(Vec3(x, y, store_.world().geometry.product_size_m / 2));
+}
+
+bool Executor::set_up() {
+  const auto& world = store_.world();
+  for (const auto& p : store_.products()) listed_mass_[p.tag] = p.weight_kg;
+  // Products where the knowledge base says they stand, with their true masses.
+  auto on = answers("now_on(P, T, S)");
+  for (const auto& row : on) {
+    const knowledge::Table* table = world.table(row[1]);
+    int slot = std::stoi(row[2]);
+    if (holds("delivery_overflow(" + dl_symbol(row[0]) + ")")) {
+      auto cap = answers("table_capacity(" + dl_symbol(row[1]) + ", N)");
+      diag_.error({}, fmt::format("{} products were delivered, but the delivery table '{}' has {} slots: make it "
+                                  "larger in the world description",
+                                  on.size(), row[1], cap.empty() ? "0" : cap[0][0]));
+      return false;
+    }
+    if (scenario_.missing.count(row[0])) continue;
+    world::ProductSpec spec;
+    spec.tag = row[0];
+    spec.mass_kg = scenario_.true_mass_kg.count(row[0]) ? scenario_.true_mass_kg.at(row[0]) : listed_mass_[row[0]];
+    if (!(spec.mass_kg > 0)) spec.mass_kg = 0.05;  // an empty package still has its box
+    spec.pose_ground_product = slot_pose(*table, slot);
+    // Resting on the top: the contact spheres just touch it.
+    specs_.push_back(spec);
+  }
+  for (const auto& [tag, kg] : scenario_.true_mass_kg)
+    if (!listed_mass_.count(tag)) diag_.warning({}, "scenario: product '" + tag + "' is not in the product list");
+  scene_ = world::Scene::build(world, specs_, diag_);
+  if (!scene_) return false;
+  controllers_ = std::make_unique<control::Controllers>(*scene_);
+  State state = scene_->initial_state(specs_);
+  for (const auto& robot : scene_->robots()) {
+    model::set_arm_home(scene_->matter, state, robot.model);
+    for (int f : {robot.finger_left, robot.finger_right})
+      model::set_joint_q(scene_->matter, state, robot.model.joints[f], 0.04);
+  }
+  scene_->system.realize(state, SimTK::Stage::Position);
+  controllers_->tune(state);
+  for (std::size_t r = 0; r < scene_->robots().size(); ++r) {
+    const auto& robot = scene_->robots()[r];
+    auto& targets = controllers_->targets(r);
+    for (std::size_t j = 0; j < robot.model.joints.size(); ++j) {
+      const auto& joint = robot.model.joints[j];
+      if (joint.nq != 1) continue;
+      double q = model::joint_q(scene_->matter, state, joint);
+      targets.joints[j] = control::JointMove{q, q, 0, 0};
+    }
+  }
+  integrator_ = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(scene_->system);
+  integrator_->setAccuracy(1e-3);
+  integrator_->setMaximumStepSize(options_.control_period_s);
+  integrator_->initialize(state);
+  activities_.resize(scene_->robots().size());
+  queues_.resize(scene_->robots().size());
+  if (!check_reach()) return false;
+  if (!options_.run_dir.empty()) {
+    trajectory_.open(fs::path(options_.run_dir) / "trajectory.csv");
+    std::string header = "time_s";
+    for (const auto& robot : scene_->robots()) {
+      header += fmt::format("\t{0}_x\t{0}_y\t{0}_yaw", robot.name);
+      for (int j : robot.arm_joints) header += "\t" + robot.name + "_" + robot.model.joints[j].name;
+      header += "\t" + robot.name + "_fingers";
+    }
+    for (const auto& p : scene_->products()) header += fmt::format("\t{0}_x\t{0}_y\t{0}_z\t{0}_yaw", p.tag);
+    trajectory_ << header << "\n";
+    if (options_.maps) fs::create_directories(fs::path(options_.run_dir) / "frames");
+  }
+  return true;
+}
+
+std::vector<double> Executor::arm_q(std::size_t robot) const {
+  const auto& r = scene_->robots()[robot];
+  std::vector<double> q;
+  for (int j : r.arm_joints) q.push_back(model::joint_q(scene_->matter, integrator_->getState(), r.model.joints[j]));
+  return q;
+}
+
+Transform Executor::pose_ground_tcp(std::size_t robot, const State& state) const {
+  return model::pose_ground_link(scene_->matter, state, *scene_->robots()[robot].tcp);
+}
+
+std::optional<std::vector<double>> Executor::solve_arm(std::size_t robot, const Transform& target,
+                                                       const std::vector<double>& seed, double* error_m) {
+  const auto& r = scene_->robots()[robot];
+  State state = integrator_->getState();
+  for (std::size_t i = 0; i < r.arm_joints.size() && i < seed.size(); ++i)
+    model::set_joint_q(scene_->matter, state, r.model.joints[r.arm_joints[i]], seed[i]);
+  // The base is where its path ends (IK for a table is asked while the robot stands at it).
+  scene_->system.realize(state, SimTK::Stage::Position);
+  model::IkResult ik = model::solve_ik(scene_->matter, state, r.model, *r.tcp, r.arm_joints, target);
+  if (error_m) *error_m = ik.position_error_m;
+  if (!ik.converged) return std::nullopt;
+  return ik.q;
+}
+
+Transform Executor::grasp_orientation_pose(std::size_t robot, const Vec3& p, double product_yaw) const {
+  // Top-down: the tool's z points down; of the four yaws that align the fingers with the cube's
+  // faces, the one nearest the tool's own (the arm turns least).
+  Transform tcp = pose_ground_tcp(robot, integrator_->getState());
+  Vec3 x_axis = tcp.R().x();
+  double current = std::atan2(x_axis[1], x_axis[0]);
+  double best = product_yaw, best_gap = 10;
+  for (int k = 0; k < 4; ++k) {
+    double yaw = product_yaw + k * SimTK::Pi / 2;
+    double gap = std::abs(std::remainder(yaw - current, 2 * SimTK::Pi));
+    if (gap < best_gap) best = yaw, best_gap = gap;
+  }
+  Rotation down = Rotation(best, SimTK::ZAxis) * Rotation(SimTK::Pi, SimTK::XAxis);
+  return Transform(down, p);
+}
+
+bool Executor::check_reach() {
+  // From each table's waypoint, the arm must reach every slot of its top from above.
+  const auto& world = store_.world();
+  bool ok = true;
+  for (std::size_t r = 0; r < scene_->robots().size() && r < 1; ++r) {
+    for (const auto& table : world.tables) {
+      const knowledge::Waypoint* wp = world.waypoint(table.waypoint);
+      State state = integrator_->getState();
+      const auto& robot = scene_->robots()[r];
+      // The base as it stands at the table's waypoint (planar: yaw, x, y).
+      const SimTK::MobilizedBody& base = scene_->matter.getMobilizedBody(robot.model.joints[robot.base_joint].body);
+      base.setOneQ(state, 0, wp->yaw_rad);
+      base.setOneQ(state, 1, wp->x_m);
+      base.setOneQ(state, 2, wp->y_m);
+      scene_->system.realize(state, SimTK::Stage::Position);
+      double farthest = 0;
+      Transform worst;
+      for (const auto& row : answers("slot(" + dl_symbol(table.name) + ", S, X, Y)")) {
+        Transform p = slot_pose(table, std::stoi(row[0]));
+        double d = std::hypot(p.p()[0] - wp->x_m, p.p()[1] - wp->y_m);
+        if (d > farthest) farthest = d, worst = p;
+      }
+      if (farthest > 0) {
+        Rotation down = Rotation(table.yaw_rad + SimTK::Pi, SimTK::ZAxis) * Rotation(SimTK::Pi, SimTK::XAxis);
+        model::IkResult ik = model::solve_ik(scene_->matter, state, robot.model, *robot.tcp, robot.arm_joints,
+                                             Transform(down, worst.p()));
+        model::IkResult high = model::solve_ik(scene_->matter, state, robot.model, *robot.tcp, robot.arm_joints,
+                                               Transform(down, worst.p() + Vec3(0, 0, 0.2)));
+        if (!ik.converged || !high.converged) {
+          // How far the arm does reach in that direction, for the message.
+          Vec3 dir = (worst.p() - Vec3(wp->x_m, wp->y_m, worst.p()[2])) / farthest;
+          double lo = 0.2, hi = farthest;
+          for (int i = 0; i < 12; ++i) {
+            double mid = (lo + hi) / 2;
+            Vec3 p = Vec3(wp->x_m, wp->y_m, worst.p()[2]) + mid * dir;
+            (model::solve_ik(scene_->matter, state, robot.model, *robot.tcp, robot.arm_joints, Transform(down, p))
+                     .converged
+                 ? lo
+                 : hi) = mid;
+          }
+          diag_.error({}, fmt::format("table '{}': its farthest slot is {:.2f} m from waypoint '{}', beyond the "
+                                      "arm's reach of {:.2f} m at the table's height ({:.2f} m)",
+                                      table.name, farthest, table.waypoint, lo, table.height_m));
+          ok = false;
+        }
+      }
+    }
+  }
+  return ok;
+}
+
+void Executor::reinitialize() {
+  integrator_->updAdvancedState().invalidateAllCacheAtOrAbove(SimTK::Stage::Instance);
+  integrator_->reinitialize(SimTK::Stage::Instance, false);
+  // Readers between steps (sensing, maps, the trajectory) see a realized state.
+  scene_->system.realize(integrator_->getState(), SimTK::Stage::Velocity);
+}
+
+void Executor::step_to(double t) {
+  while (integrator_->getTime() < t - 1e-12) {
+    integrator_->stepTo(t);
+  }
+  static const bool trace = std::getenv("RESTOCK_SIM_TRACE") != nullptr;
+  if (trace)
+    std::fprintf(stderr, "sim %.2f s: %d steps, %d attempts, last step %.2e s\n", t, integrator_->getNumStepsTaken(),
+                 integrator_->getNumStepsAttempted(), integrator_->getPreviousStepSizeTaken());
+}
+
+void Executor::sleep_resting_products() {
+  // Products at rest are locked (as game engines put bodies to sleep) until a gripper takes them.
+  const State& state = integrator_->getState();
+  std::set<SimTK::MobilizedBodyIndex> held;
+  for (std::size_t r = 0; r < activities_.size(); ++r)
+    if (controllers_->targets(r).holding) held.insert(controllers_->targets(r).held_body);
+  std::vector<SimTK::MobilizedBodyIndex> to_lock;
+  for (const auto& p : scene_->products()) {
+    const SimTK::MobilizedBody& mobod = scene_->matter.getMobilizedBody(p.body);
+    if (mobod.isLocked(state) || held.count(p.body)) {
+      quiet_s_[p.tag] = 0;
+      continue;
+    }
+    auto [v, w] = scene_->product_speed(state, p);
+    if (v < 2e-3 && w < 2e-2)
+      quiet_s_[p.tag] += options_.control_period_s;
+    else
+      quiet_s_[p.tag] = 0;
+    if (quiet_s_[p.tag] >= 0.3) to_lock.push_back(p.body);
+  }
+  if (to_lock.empty()) return;
+  State& advanced = integrator_->updAdvancedState();
+  for (auto body : to_lock) scene_->matter.getMobilizedBody(body).lock(advanced);
+  reinitialize();
+}
+
+void Executor::start_joint_moves(std::size_t robot, const std::vector<double>& q, double finger_q, double duration_s) {
+  const auto& r = scene_->robots()[robot];
+  auto& targets = controllers_->targets(robot);
+  double now = integrator_->getTime();
+  const State& state = integrator_->getState();
+  for (std::size_t i = 0; i < q.size() && i < r.arm_joints.size(); ++i) {
+    int j = r.arm_joints[i];
+    double from, v;
+    targets.joints[j].evaluate(now, from, v);
+    targets.joints[j] = control::JointMove{from, q[i], now, duration_s};
+  }
+  if (finger_q >= 0)
+    for (int f : {r.finger_left, r.finger_right}) {
+      double from = model::joint_q(scene_->matter, state, r.model.joints[f]);
+      targets.joints[f] = control::JointMove{from, finger_q, now, duration_s};
+    }
+}
+
+void Executor::load_plan(const planner::Plan& plan, double offset_s) {
+  for (auto& q : queues_) q.clear();
+  planner::Plan shifted;
+  for (const auto& step : plan.steps) {
+    if (step.args.empty()) continue;
+    std::size_t r = robot_index(step.args[0]);
+    if (r >= queues_.size()) continue;
+    queues_[r].emplace_back(step, offset_s + step.time);
+    planner::PlanStep s = step;
+    s.time += offset_s;
+    shifted.steps.push_back(s);
+  }
+  result_.plans.push_back(shifted);
+}
+
+void Executor::replan_needed(const std::string& reason) {
+  if (replan_reason_.empty()) replan_reason_ = reason;
+}
+
+bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, double planned_start) {
+  const auto& world = store_.world();
+  const std::string rname = scene_->robots()[robot].name;
+  Activity& a = activities_[robot];
+  const auto& phases = world.geometry.arm_phases;
+  auto phase_s = [&](const std::string& action, const std::string& phase) {
+    for (const auto& p : phases)
+      if (p.action == action && p.phase == phase) return p.seconds;
+    return 0.0;
+  };
+  std::string text = "(" + step.action;
+  for (const auto& x : step.args) text += " " + x;
+  text += ")";
+  double now = integrator_->getTime();
+  a = Activity{};
+  a.step = step;
+  a.planned_start_s = planned_start;
+  a.start_s = now;
+  a.record.robot = rname;
+  a.record.text = text;
+  a.record.action = step.action;
+  a.record.args = step.args;
+  a.record.planned_start_s = planned_start;
+  a.record.planned_duration_s = step.duration;
+  a.record.start_s = now;
+  std::vector<std::string>& changes = a.record.changed_facts;
+  auto fail = [&](const std::string& why) {
+    a.busy = true;
+    finish(robot, why);
+    return true;
+  };
+  if (step.action == "move" && step.args.size() == 3) {
+    if (!holds("now_robot_at(" + dl_symbol(rname) + ", " + dl_symbol(step.args[1]) + ")")) return false;
+    const knowledge::Waypoint* from = world.waypoint(step.args[1]);
+    const knowledge::Waypoint* to = world.waypoint(step.args[2]);
+    if (!from || !to) return fail("unknown waypoint");
+    tell("robot_position", {dl_symbol(rname), dl_symbol(step.args[1])}, false, changes);
+    tell("robot_left_start", {dl_symbol(rname)}, true, changes);
+    evaluate(changes);
+    const auto& g = world.geometry;
+    double duration = controllers_->targets(robot).base.move(
+        now, control::PlanarPose{from->x_m, from->y_m, from->yaw_rad},
+        control::PlanarPose{to->x_m, to->y_m, to->yaw_rad}, g.base_speed_mps, g.base_acceleration_mps2,
+        g.base_turn_rate_radps);
+    a.phases.push_back(Phase{"drive", now + duration, {}, -1});
+    a.busy = true;
+    reinitialize();
+    return true;
+  }
+  if (step.action == "pick" && step.args.size() == 4) {
+    const std::string& p = step.args[1];
+    const std::string& t = step.args[2];
+    if (!holds("now_robot_at(" + dl_symbol(rname) + ", " + dl_symbol(step.args[3]) + ")") ||
+        !holds("now_on(" + dl_symbol(p) + ", " + dl_symbol(t) + ", _)") || holds("now_held(" + dl_symbol(rname) + ", _)"))
+      return false;
+    a.product = p;
+    a.table = t;
+    const world::SceneProduct* body = scene_->product(p);
+    // The product locator (ground truth until perception replaces it): the product must be on
+    // the table the knowledge base says.
+    if (!body || scene_->resting_place(integrator_->getState(), *body) != t) {
+      tell("found_missing", {dl_symbol(p)}, true, changes);
+      evaluate(changes);
+      replan_needed("'" + p + "' is not on '" + t + "' where the knowledge base has it");
+      return fail("product not found on " + t);
+    }
+    Transform pose = scene_->pose_ground_product(integrator_->getState(), *body);
+    std::normal_distribution<double> noise(0, scenario_.pose_noise_m);
+    Vec3 seen = pose.p() + (scenario_.pose_noise_m > 0 ? Vec3(noise(rng_), noise(rng_), 0) : Vec3(0));
+    Vec3 x_axis = pose.R().x();
+    double yaw = std::atan2(x_axis[1], x_axis[0]);
+    Transform grasp = grasp_orientation_pose(robot, seen, yaw);
+    Transform above(grasp.R(), grasp.p() + Vec3(0, 0, 0.15));
+    Transform lifted(grasp.R(), grasp.p() + Vec3(0, 0, 0.20));
+    auto q_above = solve_arm(robot, above, arm_q(robot));
+    auto q_grasp = q_above ? solve_arm(robot, grasp, *q_above) : std::nullopt;
+    auto q_lift = q_grasp ? solve_arm(robot, lifted, *q_grasp) : std::nullopt;
+    if (!q_lift) {
+      tell("out_of_reach", {dl_symbol(p)}, true, changes);
+      evaluate(changes);
+      replan_needed("'" + p + "' is out of the arm's reach");
+      return fail("out of reach");
+    }
+    double half = scene_->products().empty() ? 0.03 : body->size_m / 2;
+    double t0 = now;
+    auto add = [&](const std::string& name, std::vector<double> q, double finger) {
+      t0 += phase_s("pick", name);
+      a.phases.push_back(Phase{name, t0, std::move(q), finger});
+    };
+    add("approach", *q_above, half + 0.015);
+    add("descend", *q_grasp, -1);
+    add("grip", {}, half - 0.001);
+    add("lift", *q_lift, -1);
+    add("weigh", {}, -1);
+    add("retract", model::arm_home_q(), -1);
+    a.busy = true;
+    Phase& first = a.phases.front();
+    start_joint_moves(robot, first.arm_q, first.finger_q, phase_s("pick", "approach"));
+    reinitialize();
+    return true;
+  }
+  if (step.action == "place" && step.args.size() == 4) {
+    const std::string& p = step.args[1];
+    const std::string& t = step.args[2];
+    if (!holds("now_held(" + dl_symbol(rname) + ", " + dl_symbol(p) + ")") ||
+        !holds("now_robot_at(" + dl_symbol(rname) + ", " + dl_symbol(step.args[3]) + ")"))
+      return false;
+    if (!holds("goal_on(" + dl_symbol(p) + ", " + dl_symbol(t) + ")")) {
+      replan_needed("'" + p + "' no longer belongs on '" + t + "'");
+      return false;
+    }
+    // The lowest free slot that no other robot is placing on.
+    int slot = -1;
+    for (const auto& row : answers("free_slot(" + dl_symbol(t) + ", S)"))
+      if (!reserved_.count({t, std::stoi(row[0])})) {
+        slot = std::stoi(row[0]);
+        break;
+      }
+    if (slot < 0) {
+      replan_needed("'" + t + "' has no free slot");
+      return false;
+    }
+    a.product = p;
+    a.table = t;
+    a.slot = slot;
+    reserved_.insert({t, slot});
+    const knowledge::Table* table = world.table(t);
+    Transform target = slot_pose(*table, slot);
+    target.updP() += Vec3(0, 0, 0.003);  // released just above the top
+    const auto& targets = controllers_->targets(robot);
+    // Tool pose that puts the product there, keeping the grasp's offset; the product's yaw
+    // aligned with the table (the tool yaw nearest its present one, among the four).
+    Transform tcp_now = pose_ground_tcp(robot, integrator_->getState());
+    Transform product_now = tcp_now * targets.pose_tcp_product;
+    Vec3 x_axis = product_now.R().x();
+    double yaw_now = std::atan2(x_axis[1], x_axis[0]);
+    double best = table->yaw_rad, gap = 10;
+    for (int k = 0; k < 4; ++k) {
+      double y = table->yaw_rad + k * SimTK::Pi / 2;
+      double d = std::abs(std::remainder(y - yaw_now, 2 * SimTK::Pi));
+      if (d < gap) best = y, gap = d;
+    }
+    Transform want_product(Rotation(best, SimTK::ZAxis), target.p());
+    Transform tcp_place = want_product * ~targets.pose_tcp_product;
+    Transform tcp_above(tcp_place.R(), tcp_place.p() + Vec3(0, 0, 0.15));
+    auto q_above = solve_arm(robot, tcp_above, arm_q(robot));
+    auto q_place = q_above ? solve_arm(robot, tcp_place, *q_above) : std::nullopt;
+    if (!q_place) {
+      reserved_.erase({t, slot});
+      replan_needed("slot " + std::to_string(slot) + " of '" + t + "' is out of the arm's reach");
+      return fail("out of reach");
+    }
+    double t0 = now;
+    auto add = [&](const std::string& name, std::vector<double> q, double finger) {
+      t0 += phase_s("place", name);
+      a.phases.push_back(Phase{name, t0, std::move(q), finger});
+    };
+    add("approach", *q_above, -1);
+    add("descend", *q_place, -1);
+    add("release", {}, store_.world().geometry.product_size_m / 2 + 0.015);
+    add("retract", model::arm_home_q(), -1);
+    a.busy = true;
+    Phase& first = a.phases.front();
+    start_joint_moves(robot, first.arm_q, first.finger_q, phase_s("place", "approach"));
+    reinitialize();
+    return true;
+  }
+  return fail("unknown action '" + step.action + "'");
+}
+
+void Executor::advance(std::size_t robot) {
+  Activity& a = activities_[robot];
+  if (!a.busy || a.phases.empty()) return;
+  double now = integrator_->getTime();
+  Phase& phase = a.phases.front();
+  auto& targets = controllers_->targets(robot);
+  if (phase.name == "weigh" && targets.holding) {
+    // The wrist's reading over the still second half of the phase.
+    double half = 0;
+    for (const auto& p : store_.world().geometry.arm_phases)
+      if (p.action == "pick" && p.phase == "weigh") half = p.seconds / 2;
+    if (now >= phase.end_s - half) {
+      State state = integrator_->getState();
+      scene_->system.realize(state, SimTK::Stage::Velocity);
+      a.weigh_samples.push_back(controllers_->grasp_force(state, robot)[2] / 9.81);
+    }
+  }
+  if (now + 1e-9 < phase.end_s) return;
+  std::vector<std::string>& changes = a.record.changed_facts;
+  const std::string rname = scene_->robots()[robot].name;
+  const State& state = integrator_->getState();
+  if (phase.name == "drive") {
+    tell("robot_position", {dl_symbol(rname), dl_symbol(a.step.args[2])}, true, changes);
+    evaluate(changes);
+  } else if (phase.name == "descend") {
+    // How close the tool came to its target, for the report.
+    Transform tcp = pose_ground_tcp(robot, state);
+    std::vector<double> q = arm_q(robot);
+    State want = state;
+    const auto& r = scene_->robots()[robot];
+    for (std::size_t i = 0; i < r.arm_joints.size(); ++i)
+      model::set_joint_q(scene_->matter, want, r.model.joints[r.arm_joints[i]], phase.arm_q[i]);
+    scene_->system.realize(want, SimTK::Stage::Position);
+    double error = (pose_ground_tcp(robot, want).p() - tcp.p()).norm();
+    result_.max_tcp_error_m = std::max(result_.max_tcp_error_m, error);
+  } else if (phase.name == "grip") {
+    const world::SceneProduct* body = scene_->product(a.product);
+    Transform tcp = pose_ground_tcp(robot, state);
+    Transform rel = ~tcp * scene_->pose_ground_product(state, *body);
+    // Between the fingers: centred on the tool within a few millimetres, at the fingertips' height.
+    if (std::abs(rel.p()[0]) > 0.015 || std::abs(rel.p()[1]) > 0.01 || std::abs(rel.p()[2]) > 0.02) {
+      log(fmt::format("{}: '{}' is not between the fingers (offset {:.3f} {:.3f} {:.3f} m)", rname, a.product,
+                      rel.p()[0], rel.p()[1], rel.p()[2]));
+      tell("found_missing", {dl_symbol(a.product)}, true, changes);
+      evaluate(changes);
+      replan_needed("the grasp of '" + a.product + "' failed");
+      finish(robot, "grasp failed");
+      return;
+    }
+    State& adv = integrator_->updAdvancedState();
+    scene_->matter.getMobilizedBody(body->body).unlock(adv);
+    targets.holding = true;
+    targets.held_body = body->body;
+    targets.pose_tcp_product = rel;
+    targets.believed_mass_kg = listed_mass_.count(a.product) ? listed_mass_[a.product] : body->mass_kg;
+    reinitialize();
+  } else if (phase.name == "weigh" && !a.weigh_samples.empty()) {
+    double sum = 0;
+    for (double m : a.weigh_samples) sum += m;
+    std::normal_distribution<double> noise(0, scenario_.weighing_noise_kg);
+    double kg = sum / a.weigh_samples.size() + (scenario_.weighing_noise_kg > 0 ? noise(rng_) : 0.0);
+    kg = std::max(0.0, std::round(kg * 1000) / 1000);
+    std::string before = goal_table(a.product);
+    tell("weighed", {dl_symbol(a.product), real(kg)}, true, changes);
+    evaluate(changes);
+    std::string after = goal_table(a.product);
+    targets.believed_mass_kg = kg;
+    double listed = listed_mass_.count(a.product) ? listed_mass_[a.product] : 0;
+    log(fmt::format("{}: weighed '{}': {:.3f} kg (listed {:.3f} kg)", rname, a.product, kg, listed));
+    if (before != after) {
+      log(fmt::format("knowledge base: '{}' now goes to '{}' instead of '{}'", a.product,
+                      after.empty() ? "(nowhere)" : after, before));
+      changes.push_back("goal_on(\"" + a.product + "\", \"" + before + "\") -> \"" + after + "\"");
+      replan_needed(fmt::format("'{}' weighs {:.3f} kg: its table changed from '{}' to '{}'", a.product, kg, before,
+                                after.empty() ? "(none)" : after));
+    }
+  }
+  a.phases.pop_front();
+  if (!a.phases.empty()) {
+    Phase& next = a.phases.front();
+    double duration = next.end_s - now;
+    if (next.name == "release") {
+      targets.holding = false;
+      reinitialize();
+    }
+    start_joint_moves(robot, next.arm_q.empty() ? arm_q(robot) : next.arm_q, next.finger_q, duration);
+    if (next.arm_q.empty()) {
+      // Hold where the previous phase ended.
+      const auto& r = scene_->robots()[robot];
+      for (int j : r.arm_joints) {
+        double q, v;
+        targets.joints[j].evaluate(now, q, v);
+        targets.joints[j] = control::JointMove{q, q, now, 0};
+      }
+    }
+    reinitialize();
+    return;
+  }
+  // The action is done: its effects.
+  if (a.step.action == "pick") {
+    for (const auto& row : answers("placed_at(" + dl_symbol(a.product) + ", T, S)"))
+      tell("placed_at", {dl_symbol(a.product), dl_symbol(row[0]), row[1]}, false, changes);
+    tell("held", {dl_symbol(rname), dl_symbol(a.product)}, true, changes);
+    evaluate(changes);
+  } else if (a.step.action == "place") {
+    const world::SceneProduct* body = scene_->product(a.product);
+    std::string where = scene_->resting_place(state, *body);
+    tell("held", {dl_symbol(rname), dl_symbol(a.product)}, false, changes);
+    if (where == a.table) {
+      tell("placed_at", {dl_symbol(a.product), dl_symbol(a.table), std::to_string(a.slot)}, true, changes);
+      evaluate(changes);
+    } else {
+      tell("found_missing", {dl_symbol(a.product)}, true, changes);
+      evaluate(changes);
+      replan_needed("'" + a.product + "' did not come to rest on '" + a.table + "'");
+      finish(robot, "released but not resting on " + a.table + (where.empty() ? "" : " (on " + where + ")"));
+      return;
+    }
+  }
+  finish(robot, "ok");
+}
+
+void Executor::finish(std::size_t robot, const std::string& outcome) {
+  Activity& a = activities_[robot];
+  double now = integrator_->getTime();
+  a.record.end_s = now;
+  a.record.outcome = outcome;
+  a.busy = false;
+  if (a.slot >= 0) reserved_.erase({a.table, a.slot});
+  double executed = a.record.end_s - a.record.start_s;
+  std::string line = fmt::format("{} {} planned {:.3f}+{:.3f} executed {:.3f}+{:.3f}: {}", a.record.robot,
+                                 a.record.text, a.record.planned_start_s, a.record.planned_duration_s,
+                                 a.record.start_s, executed, outcome);
+  if (!a.record.changed_facts.empty()) {
+    line += " |";
+    for (const auto& c : a.record.changed_facts) line += " " + c;
+  }
+  log(line);
+  if (options_.progress)
+    options_.progress(fmt::format("[{:8.2f} s] {} {}: {} ({:.2f} s, planned {:.2f} s)", now, a.record.robot,
+                                  a.record.text, outcome, executed, a.record.planned_duration_s));
+  if (outcome == "ok" && executed > a.record.planned_duration_s * (1 + options_.overrun_fraction) + 0.5)
+    replan_needed(fmt::format("{} overran: {:.2f} s instead of {:.2f} s", a.record.text, executed,
+                              a.record.planned_duration_s));
+  result_.actions.push_back(a.record);
+  write_map(fmt::format("t = {:.2f} s: {} {}", now, a.record.text, outcome));
+}
+
+bool Executor::replan() {
+  ++result_.replans;
+  log("replan " + std::to_string(result_.replans) + ": " + replan_reason_);
+  if (options_.progress) options_.progress("replanning: " + replan_reason_);
+  replan_reason_.clear();
+  reserved_.clear();
+  reasoner::Diagnostics diag;
+  auto generated = planner::problem_from_query(store_, "goal_on(P, T)", planner::DomainStyle::Clean, diag);
+  if (!generated) {
+    log("replan failed: " + diag.format_all(false));
+    return false;
+  }
+  planner::pddl::Domain domain;
+  planner::pddl::Problem problem;
+  if (!planner::read_task(planner::domain_file(planner::DomainStyle::Clean), "replan.pddl", &generated->pddl, domain,
+                          problem, diag)) {
+    log("replan failed: " + diag.format_all(false));
+    return false;
+  }
+  planner::SearchOptions search;
+  search.time_limit_s = options_.plan_time_limit_s;
+  auto solution = planner::solve(domain, problem, search, diag);
+  if (!solution || !solution->valid()) {
+    log("replan failed: no valid plan for the remaining goals");
+    return false;
+  }
+  log(fmt::format("replan {}: {} steps, makespan {:.3f}", result_.replans, solution->plan.steps.size(),
+                  solution->makespan));
+  load_plan(solution->plan, integrator_->getTime() + 0.01);
+  return true;
+}
+
+void Executor::record_trajectory() {
+  if (!trajectory_.is_open()) return;
+  double now = integrator_->getTime();
+  if (now + 1e-9 < next_trajectory_s_) return;
+  next_trajectory_s_ = now + options_.trajectory_period_s;
+  const State& state = integrator_->getState();
+  std::string row = fmt::format("{:.3f}", now);
+  for (std::size_t r = 0; r < scene_->robots().size(); ++r) {
+    const auto& robot = scene_->robots()[r];
+    const SimTK::MobilizedBody& base = scene_->matter.getMobilizedBody(robot.model.joints[robot.base_joint].body);
+    row += fmt::format("\t{:.4f}\t{:.4f}\t{:.4f}", base.getOneQ(state, 1), base.getOneQ(state, 2),
+                       base.getOneQ(state, 0));
+    for (int j : robot.arm_joints)
+      row += fmt::format("\t{:.4f}", model::joint_q(scene_->matter, state, robot.model.joints[j]));
+    row += fmt::format("\t{:.4f}", model::joint_q(scene_->matter, state, robot.model.joints[robot.finger_left]));
+  }
+  for (const auto& p : scene_->products()) {
+    Transform pose = scene_->pose_ground_product(state, p);
+    Vec3 x_axis = pose.R().x();
+    row += fmt::format("\t{:.4f}\t{:.4f}\t{:.4f}\t{:.4f}", pose.p()[0], pose.p()[1], pose.p()[2],
+                       std::atan2(x_axis[1], x_axis[0]));
+  }
+  trajectory_ << row << "\n";
+}
+
+void Executor::write_map(const std::string& caption) {
+  if (options_.run_dir.empty() || !options_.maps) return;
+  std::map<std::string, std::string> kind_of;  // product -> kind of its goal table
+  for (const auto& row : answers("goal_on(P, T), table(T, K, _)")) kind_of[row[0]] = row[2];
+  ++map_count_;
+  fs::path file = fs::path(options_.run_dir) / "frames" / fmt::format("map_{:03d}.png", map_count_);
+  report::write_map_png(file.string(), *scene_, integrator_->getState(), kind_of, caption);
+}
+
+std::optional<ExecutionResult> Executor::run(const planner::Plan& plan) {
+  auto wall0 = std::chrono::steady_clock::now();
+  load_plan(plan, 0);
+  log(fmt::format("start: {} robots, {} products in the scene, plan of {} steps", scene_->robots().size(),
+                  scene_->products().size(), plan.steps.size()));
+  write_map("t = 0: start");
+  const double dt = options_.control_period_s;
+  double last_progress = 0;
+  std::vector<double> waiting_since(activities_.size(), -1);
+  while (true) {
+    double now = integrator_->getTime();
+    bool all_idle = true;
+    for (std::size_t r = 0; r < activities_.size(); ++r) {
+      if (!activities_[r].busy && replan_reason_.empty() && !queues_[r].empty()) {
+        auto& [step, planned] = queues_[r].front();
+        if (now + 1e-9 >= planned) {
+          if (start_action(r, step, planned)) {
+            queues_[r].pop_front();
+            waiting_since[r] = -1;
+            last_progress = now;
+          } else {
+            if (waiting_since[r] < 0) waiting_since[r] = now;
+            if (now - waiting_since[r] > 30)
+              replan_needed("the preconditions of (" + step.action + " ...) of " + scene_->robots()[r].name +
+                            " did not hold for 30 s");
+          }
+        }
+      }
+      all_idle = all_idle && !activities_[r].busy;
+    }
+    if (!replan_reason_.empty() && all_idle) {
+      if (result_.replans >= options_.max_replans) {
+        result_.stop_reason = "stopped after " + std::to_string(result_.replans) + " replans; the next was needed: " +
+                              replan_reason_;
+        log(result_.stop_reason);
+        break;
+      }
+      if (!replan()) {
+        result_.stop_reason = "replanning failed";
+        break;
+      }
+      for (auto& w : waiting_since) w = -1;
+      continue;
+    }
+    bool queues_empty = true;
+    for (const auto& q : queues_) queues_empty = queues_empty && q.empty();
+    if (all_idle && queues_empty) break;
+    if (now - last_progress > 600) {
+      result_.stop_reason = "nothing could start for 600 s of simulated time";
+      log(result_.stop_reason);
+      break;
+    }
+    step_to(now + dt);
+    for (std::size_t r = 0; r < activities_.size(); ++r) {
+      if (activities_[r].busy) last_progress = integrator_->getTime();
+      advance(r);
+    }
+    sleep_resting_products();
+    record_trajectory();
+  }
+  // Let what was just released settle, then read off where everything is.
+  double settle_until = integrator_->getTime() + 0.5;
+  while (integrator_->getTime() < settle_until - 1e-9) {
+    step_to(integrator_->getTime() + dt);
+    sleep_resting_products();
+    record_trajectory();
+  }
+  const State& state = integrator_->getState();
+  std::set<SimTK::MobilizedBodyIndex> held;
+  for (std::size_t r = 0; r < activities_.size(); ++r)
+    if (controllers_->targets(r).holding) held.insert(controllers_->targets(r).held_body);
+  bool all_placed = true;
+  for (const auto& p : store_.products()) {
+    ProductFinal f;
+    f.tag = p.tag;
+    const world::SceneProduct* body = scene_->product(p.tag);
+    if (!body) {
+      f.place = "missing";
+    } else {
+      Transform pose = scene_->pose_ground_product(state, *body);
+      f.x_m = pose.p()[0], f.y_m = pose.p()[1], f.z_m = pose.p()[2];
+      auto [v, w] = scene_->product_speed(state, *body);
+      f.resting = v < 5e-3 && w < 5e-2;
+      f.place = held.count(body->body) ? "held" : scene_->resting_place(state, *body);
+      if (f.place.empty()) f.place = "unknown";
+    }
+    std::string goal = goal_table(p.tag);
+    if (!goal.empty() && !(f.place == goal && f.resting)) all_placed = false;
+    result_.products.push_back(f);
+  }
+  result_.completed = all_placed && result_.stop_reason.empty();
+  result_.sim_seconds = integrator_->getTime();
+  result_.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  log(fmt::format("end: {} after {:.3f} s simulated, {:.3f} s wall, {} replans",
+                  result_.completed ? "every goal reached" : "not every goal reached", result_.sim_seconds,
+                  result_.wall_seconds, result_.replans));
+  write_map(fmt::format("t = {:.2f} s: end", result_.sim_seconds));
+  return result_;
+}
+
+}  // namespace
+
+std::optional<ExecutionResult> execute(knowledge::Store& store, const planner::Plan& plan, const Scenario& scenario,
+                                       const ExecuteOptions& options, reasoner::Diagnostics& diag) {
+  Executor executor(store, scenario, options, diag);
+  if (!executor.set_up()) return std::nullopt;
+  return executor.run(plan);
+}
+
+}  // namespace restock::simulator::dispatch
