@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -20,6 +23,22 @@ std::string lower(std::string s) {
   for (auto& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return s;
 }
+
+// The whole of `text` (blanks around it aside) as a finite number, as VAL reads plan numbers:
+// `0.000xyz` or `5.000abc` is not one.
+bool read_number(const std::string& text, double& out) {
+  std::size_t b = text.find_first_not_of(" \t\r");
+  std::size_t e = text.find_last_not_of(" \t\r");
+  if (b == std::string::npos) return false;
+  std::string t = text.substr(b, e - b + 1);
+  if (t.find_first_not_of("0123456789.+-eE") != std::string::npos) return false;  // no "inf", "nan", "0x"
+  char* end = nullptr;
+  errno = 0;
+  out = std::strtod(t.c_str(), &end);
+  return end == t.c_str() + t.size() && errno == 0 && std::isfinite(out);
+}
+
+bool only_blanks(const std::string& text) { return text.find_first_not_of(" \t\r") == std::string::npos; }
 
 }  // namespace
 
@@ -48,11 +67,12 @@ bool parse_plan_string(const std::string& text, const std::string& name, Plan& o
       fail(first, "expected a plan step 'TIME: (action args...)  [DURATION]'");
       continue;
     }
-    try {
-      std::size_t used = 0;
-      step.time = std::stod(body.substr(first, colon - first), &used);
-    } catch (...) {
+    if (!read_number(body.substr(first, colon - first), step.time)) {
       fail(first, "the start time '" + body.substr(first, colon - first) + "' is not a number");
+      continue;
+    }
+    if (!only_blanks(body.substr(colon + 1, open - colon - 1))) {
+      fail(colon + 1, "expected '(' after the start time's ':'");
       continue;
     }
     std::size_t close = body.find(')', open);
@@ -69,18 +89,27 @@ bool parse_plan_string(const std::string& text, const std::string& name, Plan& o
     step.action = lower(w);
     while (words >> w) step.args.push_back(lower(w));
     std::size_t lb = body.find('[', close);
+    std::size_t after = close + 1;
+    step.duration_given = lb != std::string::npos;
     if (lb != std::string::npos) {
+      if (!only_blanks(body.substr(close + 1, lb - close - 1))) {
+        fail(close + 1, "unexpected text between the action and its duration");
+        continue;
+      }
       std::size_t rb = body.find(']', lb);
       if (rb == std::string::npos) {
         fail(lb, "expected ']' after the duration");
         continue;
       }
-      try {
-        step.duration = std::stod(body.substr(lb + 1, rb - lb - 1));
-      } catch (...) {
-        fail(lb + 1, "the duration is not a number");
+      if (!read_number(body.substr(lb + 1, rb - lb - 1), step.duration)) {
+        fail(lb + 1, "the duration '" + body.substr(lb + 1, rb - lb - 1) + "' is not a number");
         continue;
       }
+      after = rb + 1;
+    }
+    if (!only_blanks(body.substr(after))) {
+      fail(after, "unexpected text after the step");
+      continue;
     }
     out.steps.push_back(std::move(step));
   }

@@ -14,6 +14,7 @@ struct PlanStep {
   std::string action;
   std::vector<std::string> args;
   double duration = 0;                // 0 for instantaneous actions
+  bool duration_given = true;         // false when a plan file's step has no `[DURATION]`
   reasoner::SourceLocation location;  // where it was read from, when parsed
 };
 

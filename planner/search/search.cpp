@@ -397,13 +397,15 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
           hi = std::min(hi, v);
       }
       if (lo > hi + 1e-9 || lo < 0) return std::nullopt;
-      // The shortest duration the action allows (at least epsilon, as VAL requires); it may
-      // stretch up to `hi` unless ?duration is used in a condition or an effect.
-      duration = std::max(lo, options_.epsilon);
+      // The shortest duration the action allows, at least epsilon unless the action's duration is
+      // zero (`(= ?duration 0)`: PDDL 2.1 and VAL allow it; start and end are then one happening);
+      // it may stretch up to `hi` unless ?duration is used in a condition or an effect.
+      bool zero = hi < options_.epsilon * 0.5;
+      duration = zero ? 0.0 : std::max(lo, options_.epsilon);
       if (!std::isfinite(duration)) return std::nullopt;
       // Durations and times live on the epsilon grid, so the plan printed with three decimals
       // keeps every separation (VAL accepts a duration within its tolerance).
-      duration = std::max(options_.epsilon, std::round(duration / options_.epsilon) * options_.epsilon);
+      if (!zero) duration = std::max(options_.epsilon, std::round(duration / options_.epsilon) * options_.epsilon);
       if (hi < duration - options_.epsilon) return std::nullopt;
       max_duration = act.fixed_duration ? duration : std::max(duration, hi);
     } else if (ref.kind == StepRecord::Kind::End) {

@@ -750,9 +750,14 @@ class StepCompiler {
       g.bindings.emplace_back(params[i].name, arg);
     }
     if (g.action->durative) {
-      if (!(s.duration > 0) || !std::isfinite(s.duration)) {
-        fail(s.action + " is a durative action and needs a positive duration, the step gives " + time_str(s.duration));
-      } else if (s.duration < options_.epsilon * (1 - 1e-6)) {
+      // A duration of zero is allowed, as VAL allows it (PDDL 2.1: `(= ?duration 0)`): the start and
+      // the end are then one happening, the start's effects and the end's together.
+      if (!s.duration_given) {
+        fail(s.action + " is a durative action and the step gives no duration ([DURATION])");
+      } else if (!(s.duration >= 0) || !std::isfinite(s.duration)) {
+        fail(s.action + " is a durative action and needs a duration of zero or more, the step gives " +
+             time_str(s.duration));
+      } else if (s.duration > 0 && s.duration < options_.epsilon * (1 - 1e-6)) {
         fail("its duration " + time_str(s.duration) + " is shorter than the tolerance " + number_str(options_.epsilon) +
              ", so its start and end would be one happening");
       }
@@ -923,10 +928,11 @@ class Executor {
       apply(changes, next);
       if (options_.trace) trace(h, changes);
 
-      for (const auto& snap : h) {
-        if (snap.kind == Snap::Kind::End) open.erase(std::remove(open.begin(), open.end(), snap.step), open.end());
+      // Starts first: a zero-duration step starts and ends in this happening and is not left open.
+      for (const auto& snap : h)
         if (snap.kind == Snap::Kind::Start) open.push_back(snap.step);
-      }
+      for (const auto& snap : h)
+        if (snap.kind == Snap::Kind::End) open.erase(std::remove(open.begin(), open.end(), snap.step), open.end());
       for (GroundStep* g : open) ok &= check_invariants(*g, next, h);
       state = std::move(next);
       if (!ok && !options_.keep_going) return stop(h.front().time);
@@ -1151,6 +1157,7 @@ class Executor {
     for (std::size_t i = 0; i < h.size(); ++i) {
       for (std::size_t j = i + 1; j < h.size(); ++j) {
         if (h[i].kind == Snap::Kind::Til && h[j].kind == Snap::Kind::Til) continue;
+        if (h[i].step && h[i].step == h[j].step) continue;  // a zero-duration step's start and end
         auto why = threat(h[i], changes[i].footprint, h[j], changes[j].footprint);
         if (!why) why = threat(h[j], changes[j].footprint, h[i], changes[i].footprint);
         if (!why) continue;

@@ -242,7 +242,9 @@ TEST(Validator, WrongOrMissingDuration) {
   EXPECT_TRUE(FailsWith(run(t, "0.000: (pick r i a) [5]\n5.001: (move r a b) [8]\n13.002: (drop r i b) [5]\n"),
                         "step 2 (5.001: (move r a b)): its duration 8.000 does not satisfy (= ?duration 10)"));
   EXPECT_TRUE(HasError(run(t, "0.000: (pick r i a)\n"),
-                       "step 1 (0.000: (pick r i a)): pick is a durative action and needs a positive duration"));
+                       "step 1 (0.000: (pick r i a)): pick is a durative action and the step gives no duration"));
+  EXPECT_TRUE(HasError(run(t, "0.000: (pick r i a) [-5]\n"),
+                       "step 1 (0.000: (pick r i a)): pick is a durative action and needs a duration of zero or more"));
   // Within the tolerance, as plans print three decimals.
   EXPECT_TRUE(Valid(run(t, "0.000: (pick r i a) [5.0004]\n5.001: (move r a b) [10]\n15.002: (drop r i b) [5]\n")));
 }
@@ -267,6 +269,43 @@ TEST(Validator, ZeroDurationActionTakesEpsilon) {
   ASSERT_GT(plan.steps[0].duration, 0.001);  // the rounding this test is about
   EXPECT_TRUE(Valid(validate(t.domain, t.problem, plan)));
   EXPECT_TRUE(HasError(run(t, "0.000: (flash)  [0.003]\n"), "does not satisfy (= ?duration 0)"));
+  // As VAL: a zero duration is exactly what (= ?duration 0) asks for; start and end are one happening.
+  EXPECT_TRUE(Valid(run(t, "116.002: (flash)  [0.000]\n")));
+  EXPECT_TRUE(Valid(run(t, "116.002: (flash)  [0]\n")));
+}
+
+TEST(Validator, ZeroDurationStepStartAndEndInOneHappening) {
+  // The end's effects come with the start's; its at-end condition is read before the happening, and
+  // the step is not left open, so no over-all condition is checked after it.
+  Task t = load(R"(
+(define (domain tick)
+  (:requirements :strips :durative-actions)
+  (:predicates (ready) (done) (later))
+  (:durative-action tick :parameters () :duration (= ?duration 0)
+    :condition (and (at start (ready)) (over all (ready)) (at end (ready)))
+    :effect (and (at start (not (later))) (at end (done))))
+  (:action unready :parameters () :precondition (done) :effect (not (ready))))
+)",
+                "(define (problem p) (:domain tick) (:init (ready)) (:goal (and (done) (not (ready)))))");
+  EXPECT_TRUE(Valid(run(t, "1.000: (tick)  [0.000]\n1.001: (unready)\n")));
+}
+
+TEST(PlanReader, NumbersMustBeWholeNumbers) {
+  // As VAL ("Bad plan description"): trailing text after a time or a duration is an error.
+  for (const char* bad : {"0.000xyz: (tick)  [0.000]\n", "0.000: (tick)  [5.000abc]\n", "0.000: (tick)  [inf]\n",
+                          "0.000: (tick)  [nan]\n", "1e400: (tick)\n", "0.000: (tick)  [1.0] extra\n",
+                          "0.000: x (tick)\n", "0.000: (tick) x [1.0]\n"}) {
+    Plan plan;
+    reasoner::Diagnostics diag;
+    EXPECT_FALSE(parse_plan_string(bad, "plan.txt", plan, diag)) << bad;
+    EXPECT_NE(diag.format_all().find("plan.txt:1:"), std::string::npos) << bad;
+  }
+  Plan plan;
+  reasoner::Diagnostics diag;
+  EXPECT_TRUE(parse_plan_string(" 0.5 : ( tick a )  [ 2 ] ; comment\n", "plan.txt", plan, diag)) << diag.format_all();
+  ASSERT_EQ(plan.steps.size(), 1u);
+  EXPECT_DOUBLE_EQ(plan.steps[0].time, 0.5);
+  EXPECT_DOUBLE_EQ(plan.steps[0].duration, 2.0);
 }
 
 TEST(Validator, KeepGoingReportsEveryError) {
