@@ -96,8 +96,9 @@ void Controllers::tune(const State& state) {
       if (!driven(model.joints[j])) continue;
       const MobilizedBody& mobod = scene_.matter.getMobilizedBody(model.joints[j].body);
       int u = mobod.getFirstUIndex(state);
-      // Link inertia seen by the joint; a floor keeps light distal joints (fingers) stiff enough.
-      double m = std::max(mass(u, u), model.joints[j].type == model::Joint::Type::Prismatic ? 0.5 : 0.02);
+      // Gains in proportion to the inertia the joint moves: every joint gets the same natural
+      // frequency, so no light distal joint (a finger, the last wrist joint) is stiffer than the rest.
+      double m = std::max(mass(u, u), 1e-4);
       kp_[r][j] = m * w * w;
       kd_[r][j] = 2 * z * w * m;
     }
@@ -160,9 +161,14 @@ SpatialVec Controllers::grasp_wrench(const State& state, const RobotTargets& t, 
   Vec3 v_want = tcp_body.findStationVelocityInGround(state, station_B);
   Vec3 w_want = tcp_body.getBodyAngularVelocity(state);
   Vec3 v = product.getBodyOriginVelocity(state), w = product.getBodyAngularVelocity(state);
-  double m = scene_.products().empty() ? 1.0 : t.believed_mass_kg > 0 ? t.believed_mass_kg : 1.0;
-  const double k = gains_.grasp_stiffness_npm, c = 2 * std::sqrt(k * m);
-  const double kr = gains_.grasp_torsion_nmprad, cr = 2 * std::sqrt(kr * m * 0.0006);
+  // The fingers' grip is physics, not control: a spring-damper with one natural frequency for
+  // every product (its true mass and inertia), critically damped.
+  double m = 1.0, inertia = 1e-3;
+  for (const auto& p : scene_.products())
+    if (p.body == t.held_body) m = p.mass_kg, inertia = p.mass_kg * p.size_m * p.size_m / 6;
+  const double omega = gains_.grasp_frequency_radps;
+  const double k = m * omega * omega, c = 2 * m * omega;
+  const double kr = inertia * omega * omega, cr = 2 * inertia * omega;
   Vec3 force = k * (X_G_want.p() - X_G_p.p()) + c * (v_want - v);
   Vec3 torque = kr * rotation_error(X_G_want.R(), X_G_p.R()) + cr * (w_want - w);
   return SpatialVec(torque, force);

@@ -2,9 +2,9 @@
 // - the base follows its BasePath by prescribed motion of the planar joint (no wheels);
 // - every other driven joint tracks its JointMove with PD plus gravity compensation, within
 //   the joint's effort limit, gains scaled to the mass matrix's diagonal;
-// - a grasp holds a product to the gripper by a stiff 6-DOF spring-damper between the tool
-//   centre point and the product, with the offset it had when the fingers closed; its force is
-//   what the wrist sensor measures.
+// - a grasp holds a product to the gripper by a 6-DOF spring-damper between the tool centre
+//   point and the product, with the offset it had when the fingers closed; its force is what
+//   the wrist sensor measures.
 // Targets change only between integration intervals; whoever changes them reinitialises the
 // integrator.
 #pragma once
@@ -32,7 +32,8 @@ struct RobotTargets {
 
 struct ControlGains {
   double natural_frequency_radps = 30, damping_ratio = 1.0;
-  double grasp_stiffness_npm = 2e4, grasp_torsion_nmprad = 40;
+  // The grip's natural frequency: a held product sags g / w^2 (2.7 mm at 60 rad/s).
+  double grasp_frequency_radps = 60;
 };
 
 /// Owns the targets and installs the force elements and base motions in the scene.

@@ -320,7 +320,7 @@ bool Executor::set_up() {
     }
   }
   integrator_ = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(scene_->system);
-  integrator_->setAccuracy(1e-3);
+  integrator_->setAccuracy(std::getenv("RESTOCK_SIM_ACCURACY") ? std::atof(std::getenv("RESTOCK_SIM_ACCURACY")) : 1e-3);
   integrator_->setMaximumStepSize(options_.control_period_s);
   integrator_->initialize(state);
   activities_.resize(scene_->robots().size());
@@ -445,7 +445,7 @@ void Executor::step_to(double t) {
     integrator_->stepTo(t);
   }
   static const bool trace = std::getenv("RESTOCK_SIM_TRACE") != nullptr;
-  if (trace)
+  if (trace && std::fmod(t, 5.0) < options_.control_period_s - 1e-9)
     std::fprintf(stderr, "sim %.2f s: %d steps, %d attempts, last step %.2e s\n", t, integrator_->getNumStepsTaken(),
                  integrator_->getNumStepsAttempted(), integrator_->getPreviousStepSizeTaken());
 }
@@ -470,6 +470,15 @@ void Executor::sleep_resting_products() {
       quiet_s_[p.tag] = 0;
     if (quiet_s_[p.tag] >= 0.3) to_lock.push_back(p.body);
   }
+  static const bool trace = std::getenv("RESTOCK_SIM_TRACE") != nullptr;
+  if (trace)
+    for (const auto& p : scene_->products())
+      if (!scene_->matter.getMobilizedBody(p.body).isLocked(state) && !held.count(p.body) &&
+          std::fmod(state.getTime(), 5.0) < options_.control_period_s - 1e-9) {
+        auto [v, w] = scene_->product_speed(state, p);
+        std::fprintf(stderr, "  awake %s: %.2e m/s %.2e rad/s z %.4f\n", p.tag.c_str(), v, w,
+                     scene_->pose_ground_product(state, p).p()[2]);
+      }
   if (to_lock.empty()) return;
   State& advanced = integrator_->updAdvancedState();
   for (auto body : to_lock) scene_->matter.getMobilizedBody(body).lock(advanced);

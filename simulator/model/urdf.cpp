@@ -73,7 +73,7 @@ struct XmlIndex {
   struct Place {
     int row = 0, column = 0;
   };
-  std::map<std::string, Place> link_row, joint_row;
+  std::map<std::string, Place> link_place, joint_place;
 };
 
 class Loader {
@@ -98,12 +98,12 @@ class Loader {
     return loc;
   }
   reasoner::SourceLocation at_link(const std::string& name) const {
-    auto it = index_.link_row.find(name);
-    return it == index_.link_row.end() ? at(0) : at(it->second.row, it->second.column);
+    auto it = index_.link_place.find(name);
+    return it == index_.link_place.end() ? at(0) : at(it->second.row, it->second.column);
   }
   reasoner::SourceLocation at_joint(const std::string& name) const {
-    auto it = index_.joint_row.find(name);
-    return it == index_.joint_row.end() ? at(0) : at(it->second.row, it->second.column);
+    auto it = index_.joint_place.find(name);
+    return it == index_.joint_place.end() ? at(0) : at(it->second.row, it->second.column);
   }
   void error(const reasoner::SourceLocation& where, std::string message) {
     diag_.error(where, std::move(message));
@@ -167,7 +167,7 @@ bool Loader::check_structure() {
       error(at(e->Row(), e->Column()), "<link> without a name");
       continue;
     }
-    auto [it, fresh] = index_.link_row.emplace(name, XmlIndex::Place{e->Row(), e->Column()});
+    auto [it, fresh] = index_.link_place.emplace(name, XmlIndex::Place{e->Row(), e->Column()});
     if (!fresh) {
       error(at(e->Row(), e->Column()), "link '" + name + "' is defined twice");
       diag_.note(at(it->second.row, it->second.column), "first definition of link '" + name + "'");
@@ -207,7 +207,7 @@ bool Loader::check_structure() {
       error(here, "<joint> without a name");
       continue;
     }
-    auto [it, fresh] = index_.joint_row.emplace(name, XmlIndex::Place{e->Row(), e->Column()});
+    auto [it, fresh] = index_.joint_place.emplace(name, XmlIndex::Place{e->Row(), e->Column()});
     if (!fresh) {
       error(here, "joint '" + name + "' is defined twice");
       diag_.note(at(it->second.row, it->second.column), "first definition of joint '" + name + "'");
@@ -227,7 +227,7 @@ bool Loader::check_structure() {
       const std::string link = r ? attribute(r, "link") : "";
       if (link.empty()) {
         error(here, "joint '" + name + "' has no " + role + " link");
-      } else if (!index_.link_row.count(link)) {
+      } else if (!index_.link_place.count(link)) {
         error(at(r->Row(), r->Column()),
               "joint '" + name + "': " + role + " link '" + link + "' is not defined in the file");
       }
@@ -237,7 +237,7 @@ bool Loader::check_structure() {
       error(here, "joint '" + name + "' connects link '" + info.parent + "' to itself (a kinematic loop)");
     joints.push_back(info);
   }
-  if (index_.link_row.empty()) error(at(robot->Row()), "robot has no links");
+  if (index_.link_place.empty()) error(at(robot->Row()), "robot has no links");
   if (errors_ > 0) return false;
 
   // Tree: every link has at most one parent joint, following parents never comes back, and there is
@@ -271,7 +271,7 @@ bool Loader::check_structure() {
   if (errors_ > 0) return false;
   // The first root in the file is the robot's; any other is a link no joint attaches.
   std::vector<std::pair<int, std::string>> roots;
-  for (const auto& [link, place] : index_.link_row)
+  for (const auto& [link, place] : index_.link_place)
     if (!parent_joint.count(link)) roots.emplace_back(place.row, link);
   std::sort(roots.begin(), roots.end());
   for (std::size_t i = 1; i < roots.size(); ++i) {
@@ -301,8 +301,8 @@ urdf::ModelInterfaceSharedPtr Loader::parse_values() {
     const auto open = message.find('['), close = message.find(']');
     if (open != std::string::npos && close != std::string::npos && close > open) {
       const std::string name = message.substr(open + 1, close - open - 1);
-      if (index_.joint_row.count(name)) return at_joint(name);
-      if (index_.link_row.count(name)) return at_link(name);
+      if (index_.joint_place.count(name)) return at_joint(name);
+      if (index_.link_place.count(name)) return at_link(name);
     }
     return at(0);
   };
@@ -448,11 +448,20 @@ bool Loader::build(const urdf::ModelInterface& model, RobotModel& robot) {
   robot.root_link = root->name;
   const bool root_is_ground = root->name == kWorldLink && !root->inertial;
 
-  // Links parents first; each belongs to the body of its nearest ancestor (itself included) reached
-  // by a moving joint, or to the root's.
-  std::vector<urdf::LinkConstSharedPtr> order{root};
-  for (std::size_t i = 0; i < order.size(); ++i)
-    for (const auto& child : order[i]->child_links) order.push_back(child);
+  // Links depth first, children in the order of their joints in the file (so a chain's joints are
+  // listed together, parents first); each link belongs to the body of its nearest ancestor (itself
+  // included) reached by a moving joint, or to the root's.
+  std::vector<urdf::LinkConstSharedPtr> order;
+  std::vector<urdf::LinkConstSharedPtr> pending{root};
+  while (!pending.empty()) {
+    const urdf::LinkConstSharedPtr link = pending.back();
+    pending.pop_back();
+    order.push_back(link);
+    std::vector<urdf::LinkConstSharedPtr> children(link->child_links.begin(), link->child_links.end());
+    auto row = [this](const urdf::LinkConstSharedPtr& l) { return index_.joint_place.at(l->parent_joint->name).row; };
+    std::sort(children.begin(), children.end(), [&](const auto& a, const auto& b) { return row(a) > row(b); });
+    pending.insert(pending.end(), children.begin(), children.end());
+  }
 
   std::map<std::string, std::string> body_link_of;     // link -> the link whose frame is its body's frame
   std::map<std::string, Transform> pose_body_link_of;  // link frame in that body's frame

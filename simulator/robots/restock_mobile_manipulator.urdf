@@ -13,7 +13,10 @@
   (arm_joint_2) at z = 0.75, upper arm 0.55, forearm 0.55 from elbow to wrist pitch (arm_joint_4
   rolls the forearm 0.25 from the elbow), wrist pitch to TCP 0.24 (0.08 to the tool roll, 0.04
   flange, 0.02 force sensor, 0.10 palm face to TCP). Reach of the wrist pitch axis from the
-  shoulder axis: 1.10 m.
+  shoulder axis: 1.10 m. Top-down (TCP z down, any yaw) the TCP reaches 1.22 m ahead of the base
+  centre at z 0.75 and 1.14 m at z 0.97; a table 0.45-0.85 m ahead, 0.8 m wide, top at 0.72 m is
+  inside that with margin (tests/simulator/kinematics_test.cpp checks the whole top and 4 cm beyond).
+  Home (simulator/model/kinematics.h, arm_home_q): TCP at (0.217, 0, 0.954) in base_link, pointing down.
 -->
 <robot name="restock_mobile_manipulator">
 

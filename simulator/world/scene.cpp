@@ -35,6 +35,9 @@ class ProductContact : public SimTK::Force::Custom::Implementation {
       if (b.isLocked(state)) continue;  // asleep: at rest until touched
       const Transform& X_GB = b.getBodyTransform(state);
       const double h = p.size_m / 2;
+      // A quarter of the mass on each of the four corners a resting cube stands on.
+      const double corner_mass = p.mass_kg / 4, w = o.contact_frequency_radps;
+      const double stiffness = corner_mass * w * w, damping = 2 * o.contact_damping_ratio * corner_mass * w;
       for (int i = 0; i < 8; ++i) {
         Vec3 corner_B((i & 1) ? h : -h, (i & 2) ? h : -h, (i & 4) ? h : -h);
         Vec3 p_G = X_GB * corner_B;
@@ -48,7 +51,7 @@ class ProductContact : public SimTK::Force::Custom::Implementation {
         }
         if (depth <= 0) continue;
         Vec3 v_G = b.findStationVelocityInGround(state, corner_B);
-        double normal = std::max(0.0, o.corner_stiffness_npm * depth - o.corner_damping_nspm * v_G[2]);
+        double normal = std::max(0.0, stiffness * depth - damping * v_G[2]);
         Vec3 slide(v_G[0], v_G[1], 0);
         double speed = slide.norm();
         Vec3 friction(0);

@@ -47,11 +47,12 @@ struct SceneProduct {
   SimTK::MobilizedBodyIndex body;
 };
 
-/// Contact parameters; the defaults hold 0.05-2 kg cubes still on a table top with well under
-/// a millimetre of sinking.
+/// Contact parameters. Each corner's spring is scaled to the cube's mass so that every cube
+/// rests with the same natural frequency: it sinks g / w^2 (0.1 mm at 300 rad/s) whatever it
+/// weighs, and no light cube is a stiffer system to integrate than a heavy one.
 struct SceneOptions {
-  double corner_stiffness_npm = 3e4;  // per corner
-  double corner_damping_nspm = 120;   // per corner
+  double contact_frequency_radps = 300;
+  double contact_damping_ratio = 0.7;
   double friction = 0.8;              // Coulomb coefficient
   double stiction_speed_mps = 0.02;   // below it friction grows linearly with the sliding speed
   double table_thickness_m = 0.04;
