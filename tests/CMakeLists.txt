@@ -49,6 +49,10 @@ endforeach()
 # restock run end to end: the default store and one with a fifth table.
 add_test(NAME run.end_to_end COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run/run_test.py $<TARGET_FILE:restock>)
 set_tests_properties(run.end_to_end PROPERTIES TIMEOUT 300)
+# restock run in simulation: the seed, weighing and replanning, two robots, a full table, a
+# missing product, bad robot and world files.
+add_test(NAME run.simulation COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run/sim_test.py $<TARGET_FILE:restock>)
+set_tests_properties(run.simulation PROPERTIES TIMEOUT 900)
 
 # Differential test against clingo on random stratified programs (about a minute).
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/differential/random_programs.py)
@@ -61,4 +65,10 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/differential/random_programs.py)
   else()
     message(WARNING "clingo not found: the differential test is skipped (Debian package gringo)")
   endif()
+endif()
+
+# libFuzzer targets (clang): see fuzz/README.md.
+option(RESTOCK_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+if(RESTOCK_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -93,6 +93,7 @@ std::unique_ptr<Scene> Scene::build(const knowledge::World& world, const std::ve
   // Robots, each from its URDF file, standing at its start waypoint.
   std::string robot_file =
       world.geometry.robot_file.empty() ? model::default_robot_file() : world.geometry.robot_file;
+  s.robots_.reserve(world.robots.size());
   for (const auto& r : world.robots) {
     model::UrdfOptions uo;
     auto loaded = model::load_urdf(robot_file, s.matter, s.forces, uo, diag);
@@ -120,6 +121,7 @@ std::unique_ptr<Scene> Scene::build(const knowledge::World& world, const std::ve
     const knowledge::Waypoint* start = world.waypoint(r.start);
     robot.pose_start = Vec3(start->x_m, start->y_m, start->yaw_rad);
     s.robots_.push_back(std::move(robot));
+    s.robots_.back().tcp = s.robots_.back().model.link("gripper_tcp");  // into the stored model
   }
 
   // Products: free cubes; ProductContact pushes their corners out of table tops and the floor.

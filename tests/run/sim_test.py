@@ -1,0 +1,230 @@
+#!/usr/bin/env python3
+"""End-to-end tests of `restock run` in simulation: the robot, the physics and the knowledge base.
+
+Each case runs `restock run` on a store (the default one, or a copy changed by the case) and
+checks what the physics says at the end (final_state.json), the log, the run folder and the exit.
+usage: sim_test.py RESTOCK
+"""
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import xml.dom.minidom
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+TABLE_II = {"april_tag_cube_8": "shelf_table", "april_tag_cube_23": "bin_table",
+            "april_tag_cube_15": "refrigerator_table", "april_tag_cube_24": "bin_table"}
+results = []
+
+
+def case(name):
+    def wrap(fn):
+        def run(*args):
+            failures = []
+            try:
+                fn(failures, *args)
+            except Exception as e:  # a case that crashes fails, the others still run
+                failures.append(f"{type(e).__name__}: {e}")
+            results.append((name, failures))
+        return run
+    return wrap
+
+
+def restock_run(restock, out, *extra, store=None):
+    args = [restock, "run", "--out", out, "-q"] + (["--store", store] if store else []) + list(extra)
+    return subprocess.run(args, capture_output=True, text=True, timeout=600)
+
+
+def store_copy(tmp, name, world_edit=None, products=None):
+    store = os.path.join(tmp, name)
+    shutil.copytree(os.path.join(ROOT, "rules", "default_store"), store)
+    manifest = open(os.path.join(store, "store.yaml")).read()
+    manifest = manifest.replace("[../../ontology]", f"[{os.path.join(ROOT, 'ontology')}]")
+    manifest = manifest.replace("rules: [..]", f"rules: [{os.path.join(ROOT, 'rules')}]")
+    open(os.path.join(store, "store.yaml"), "w").write(manifest)
+    if world_edit:
+        path = os.path.join(store, "world.yaml")
+        text = world_edit(open(path).read())
+        open(path, "w").write(text)
+    if products is not None:
+        open(os.path.join(store, "products.tsv"), "w").write("tag\tclass\tweight_kg\n" + products)
+    return store
+
+
+def final_state(out):
+    return json.load(open(os.path.join(out, "final_state.json")))
+
+
+def places(out):
+    return {p["tag"]: p for p in final_state(out)["products"]}
+
+
+@case("seed: every product rests on its Table II table, decided by the physics, twice the same")
+def seed(failures, restock, tmp):
+    outs = [os.path.join(tmp, "seed1"), os.path.join(tmp, "seed2")]
+    for out in outs:
+        proc = restock_run(restock, out)
+        if proc.returncode != 0:
+            failures.append(f"exit {proc.returncode}: {proc.stderr}")
+            return
+    state = final_state(outs[0])
+    if not state["completed"]:
+        failures.append("final_state.json says not completed")
+    for tag, table in TABLE_II.items():
+        p = places(outs[0])[tag]
+        if p["table"] != table or not p["resting"]:
+            failures.append(f"{tag}: on {p['table']} (resting {p['resting']}), expected at rest on {table}")
+        if abs(p["z"] - 0.75) > 0.005:
+            failures.append(f"{tag}: centre at z {p['z']}, not at the table top's height plus half a cube")
+    if final_state(outs[0])["products"] != final_state(outs[1])["products"]:
+        failures.append("two runs end in different final states")
+    summary = json.load(open(os.path.join(outs[0], "summary.json")))
+    actions = summary["execution"]["actions"]
+    if len(actions) != len(summary["plan"]["steps"]):
+        failures.append(f"{len(actions)} actions executed for {len(summary['plan']['steps'])} planned")
+    for a in actions:
+        if a["outcome"] != "ok":
+            failures.append(f"{a['action']}: {a['outcome']}")
+        if abs(a["duration"] - a["planned_duration"]) > 0.1 * a["planned_duration"]:
+            failures.append(f"{a['action']}: executed in {a['duration']:.3f} s, planned {a['planned_duration']:.3f} s")
+    if summary["execution"]["max_tcp_error_m"] > 0.002:
+        failures.append(f"the gripper came within {summary['execution']['max_tcp_error_m']:.4f} m of its targets, not 2 mm")
+    log = open(os.path.join(outs[0], "log.txt")).read()
+    for tag in TABLE_II:
+        if not re.search(rf"weighed '{tag}': \d\.\d+ kg", log):
+            failures.append(f"log.txt has no weighing of {tag}")
+    rows = open(os.path.join(outs[0], "trajectory.csv")).read().splitlines()
+    if len(rows) < 100 or not rows[0].startswith("time_s\t"):
+        failures.append(f"trajectory.csv has {len(rows)} lines")
+    frames = [f for f in os.listdir(os.path.join(outs[0], "frames")) if f.endswith(".png")]
+    if len(frames) != len(actions) + 2:
+        failures.append(f"{len(frames)} map frames for {len(actions)} actions (expected one per action, start and end)")
+    svg = xml.dom.minidom.parse(os.path.join(outs[0], "gantt.svg"))
+    executed = [r for r in svg.getElementsByTagName("rect") if r.getAttribute("class") == "executed"]
+    if len(executed) != len(actions):
+        failures.append(f"gantt.svg has {len(executed)} executed bars for {len(actions)} actions")
+
+
+@case("weighing: the light yoghurt is weighed, re-derived to the bin and the rest replanned")
+def weighing(failures, restock, tmp):
+    out = os.path.join(tmp, "light")
+    proc = restock_run(restock, out, "--scenario", os.path.join(ROOT, "tests", "scenarios", "light_yoghurt.yaml"))
+    if proc.returncode != 0:
+        failures.append(f"exit {proc.returncode}: {proc.stderr}")
+        return
+    p = places(out)["april_tag_cube_15"]
+    if p["table"] != "bin_table" or not p["resting"]:
+        failures.append(f"april_tag_cube_15 ended on {p['table']}, expected the bin")
+    log = open(os.path.join(out, "log.txt")).read()
+    for pattern in [r"weighed 'april_tag_cube_15': 0\.[56]\d\d kg \(listed 1\.000 kg\)",
+                    r"'april_tag_cube_15' now goes to 'bin_table' instead of 'refrigerator_table'",
+                    r"replan 1: 'april_tag_cube_15' weighs"]:
+        if not re.search(pattern, log):
+            failures.append(f"log.txt lacks /{pattern}/")
+    if final_state(out)["replans"] != 1:
+        failures.append(f"{final_state(out)['replans']} replans, expected 1")
+
+
+@case("two robots work at once and place every product")
+def two_robots(failures, restock, tmp):
+    store = store_copy(tmp, "two", lambda w: w.replace("  - {name: robot1, start: wp0}",
+                                                         "  - {name: robot1, start: wp0}\n  - {name: robot2, start: wp0}"))
+    out = os.path.join(tmp, "two-out")
+    proc = restock_run(restock, out, store=store)
+    if proc.returncode != 0:
+        failures.append(f"exit {proc.returncode}: {proc.stderr}")
+        return
+    for tag, table in TABLE_II.items():
+        if places(out)[tag]["table"] != table:
+            failures.append(f"{tag} on {places(out)[tag]['table']}, expected {table}")
+    actions = json.load(open(os.path.join(out, "summary.json")))["execution"]["actions"]
+    robots = {a["robot"] for a in actions if a["action"].startswith("(place")}
+    if robots != {"robot1", "robot2"}:
+        failures.append(f"places done by {robots}")
+    overlap = any(a["robot"] == "robot1" and b["robot"] == "robot2" and a["start"] < b["start"] + b["duration"]
+                  and b["start"] < a["start"] + a["duration"] for a in actions for b in actions)
+    if not overlap:
+        failures.append("no action of robot1 overlaps one of robot2")
+
+
+@case("a full table: the bin holds one product, the second stays with 'table full'")
+def full_table(failures, restock, tmp):
+    store = store_copy(tmp, "full", lambda w: w.replace(
+        "{name: bin_table,          kind: bin,          waypoint: wp_table_3, label: Bin table}",
+        "{name: bin_table, kind: bin, waypoint: wp_table_3, label: Bin table, depth: 0.1, width: 0.1}"))
+    out = os.path.join(tmp, "full-out")
+    proc = restock_run(restock, out, store=store)
+    if proc.returncode != 0:
+        failures.append(f"exit {proc.returncode}: {proc.stderr}")
+        return
+    if not re.search(r"\(stays\)\s+table full: 'bin_table' has no free slot left", proc.stdout):
+        failures.append(f"no 'table full' in the placements: {proc.stdout}")
+    on = places(out)
+    in_bin = [t for t in ("april_tag_cube_23", "april_tag_cube_24") if on[t]["table"] == "bin_table"]
+    stays = [t for t in ("april_tag_cube_23", "april_tag_cube_24") if on[t]["table"] == "stock_table"]
+    if len(in_bin) != 1 or len(stays) != 1:
+        failures.append(f"bin products: {[(t, on[t]['table']) for t in on]}")
+
+
+@case("a missing product: not found on the stock table, reported, the rest placed")
+def missing(failures, restock, tmp):
+    scenario = os.path.join(tmp, "missing.yaml")
+    open(scenario, "w").write("missing: [april_tag_cube_8]\n")
+    out = os.path.join(tmp, "missing-out")
+    proc = restock_run(restock, out, "--scenario", scenario)
+    if proc.returncode != 0:
+        failures.append(f"exit {proc.returncode}: {proc.stderr}")
+        return
+    log = open(os.path.join(out, "log.txt")).read()
+    if "'april_tag_cube_8' is not on 'stock_table'" not in log:
+        failures.append("the log does not say the product was not found")
+    on = places(out)
+    if on["april_tag_cube_8"]["table"] != "missing":
+        failures.append(f"april_tag_cube_8: {on['april_tag_cube_8']['table']}")
+    for tag in ("april_tag_cube_23", "april_tag_cube_15", "april_tag_cube_24"):
+        if on[tag]["table"] != TABLE_II[tag]:
+            failures.append(f"{tag} on {on[tag]['table']}")
+
+
+@case("bad robot and world files get a clear error and exit 1")
+def bad_files(failures, restock, tmp):
+    store = store_copy(tmp, "badrobot", lambda w: w + "robot_model: {file: no_such_robot.urdf}\n")
+    proc = restock_run(restock, os.path.join(tmp, "badrobot-out"), store=store)
+    if proc.returncode != 1 or "no_such_robot.urdf" not in proc.stderr:
+        failures.append(f"missing robot file: exit {proc.returncode}: {proc.stderr}")
+    store = store_copy(tmp, "far", lambda w: w.replace(
+        "{name: shelf_table,        kind: shelf,        waypoint: wp_table_4, label: Shelf table}",
+        "{name: shelf_table, kind: shelf, waypoint: wp_table_4, label: Shelf table, pose: {x: -3.5, y: 1.0, yaw: 3.14159}}"))
+    proc = restock_run(restock, os.path.join(tmp, "far-out"), store=store)
+    if proc.returncode != 1 or not re.search(r"table 'shelf_table': its farthest slot is \d\.\d\d m from waypoint "
+                                             r"'wp_table_4', beyond the arm's reach of \d\.\d\d m", proc.stderr):
+        failures.append(f"table out of reach: exit {proc.returncode}: {proc.stderr}")
+    store = store_copy(tmp, "badgeom", lambda w: w + "geometry: {product_size: -1}\n")
+    proc = restock_run(restock, os.path.join(tmp, "badgeom-out"), store=store)
+    if proc.returncode != 1 or "'product_size' of 'geometry' must be positive" not in proc.stderr:
+        failures.append(f"negative product size: exit {proc.returncode}: {proc.stderr}")
+
+
+def main():
+    restock = os.path.abspath(sys.argv[1])
+    tmp = tempfile.mkdtemp(prefix="restock-sim-test-")
+    try:
+        for fn in (seed, weighing, two_robots, full_table, missing, bad_files):
+            fn(restock, tmp)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    failed = 0
+    for name, failures in results:
+        print(("PASS " if not failures else "FAIL ") + name)
+        for f in failures:
+            print("     " + f)
+        failed += bool(failures)
+    print(f"sim: {len(results) - failed} passed, {failed} failed")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
