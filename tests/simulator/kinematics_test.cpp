@@ -22,7 +22,6 @@ namespace {
 
 using SimTK::Rotation;
 using SimTK::Transform;
-using SimTK::UnitVec3;
 using SimTK::Vec3;
 
 struct Robot {
@@ -65,11 +64,22 @@ std::unique_ptr<Robot> load_robot(const std::string& path = default_robot_file()
   return r;
 }
 
+// A rotation by `angle` about `axis` (Rodrigues), built from its matrix: Simbody's angle-axis
+// constructors trip GCC 12's -Warray-bounds under the sanitizers.
+Rotation about(const Vec3& axis, double angle) {
+  const Vec3 k = axis / axis.norm();
+  const double c = std::cos(angle), s = std::sin(angle), v = 1 - c;
+  return Rotation(SimTK::Mat33(c + k[0] * k[0] * v, k[0] * k[1] * v - k[2] * s, k[0] * k[2] * v + k[1] * s,  //
+                               k[1] * k[0] * v + k[2] * s, c + k[1] * k[1] * v, k[1] * k[2] * v - k[0] * s,  //
+                               k[2] * k[0] * v - k[1] * s, k[2] * k[1] * v + k[0] * s, c + k[2] * k[2] * v),
+                  true);
+}
+
 double rotation_angle(const Rotation& a, const Rotation& b) { return (~a * b).convertRotationToAngleAxis()[0]; }
 
 // One URDF joint: its origin, then the motion about or along its axis.
 Transform revolute(const Vec3& origin, const Vec3& axis, double q) {
-  return Transform(Vec3(origin)) * Transform(Rotation(q, UnitVec3(axis)));
+  return Transform(Vec3(origin)) * Transform(about(axis, q));
 }
 Transform prismatic(const Vec3& origin, const Vec3& axis, double q) { return Transform(origin + q * axis); }
 Transform fixed(const Vec3& origin) { return Transform(origin); }
@@ -80,7 +90,7 @@ struct HandChain {
   std::vector<double> arm = std::vector<double>(6, 0.0);
   double finger_left = 0, finger_right = 0, pan = 0, tilt = 0;
 
-  Transform base() const { return Transform(Rotation(yaw, SimTK::ZAxis), Vec3(x, y, 0)); }
+  Transform base() const { return Transform(about({0, 0, 1}, yaw), Vec3(x, y, 0)); }
   Transform link6() const {
     return base() * revolute({0.15, 0, 0.35}, {0, 0, 1}, arm[0]) * revolute({0, 0, 0.40}, {0, 1, 0}, arm[1]) *
            revolute({0, 0, 0.55}, {0, 1, 0}, arm[2]) * revolute({0, 0, 0.25}, {0, 0, 1}, arm[3]) *
@@ -311,7 +321,7 @@ TEST(InverseKinematics, PositionOnlyAndUnreachable) {
   IkOptions position_only;
   position_only.orientation = false;
   const IkResult near =
-      solve_ik(r->matter, r->state, r->model, tcp, joints, Transform(Rotation(), Vec3(0.6, 0.3, 1.2)), position_only);
+      solve_ik(r->matter, r->state, r->model, tcp, joints, Transform(Vec3(0.6, 0.3, 1.2)), position_only);
   EXPECT_TRUE(near.converged);
   EXPECT_LE(near.position_error_m, 1e-4);
 

@@ -52,6 +52,17 @@ std::unique_ptr<Loaded> load_text(const std::string& name, const std::string& te
   return loaded;
 }
 
+// A rotation by `angle` about `axis` (Rodrigues), built from its matrix: Simbody's angle-axis
+// constructors trip GCC 12's -Warray-bounds under the sanitizers.
+Rotation about(const Vec3& axis, double angle) {
+  const Vec3 k = axis / axis.norm();
+  const double c = std::cos(angle), s = std::sin(angle), v = 1 - c;
+  return Rotation(SimTK::Mat33(c + k[0] * k[0] * v, k[0] * k[1] * v - k[2] * s, k[0] * k[2] * v + k[1] * s,  //
+                               k[1] * k[0] * v + k[2] * s, c + k[1] * k[1] * v, k[1] * k[2] * v - k[0] * s,  //
+                               k[2] * k[0] * v - k[1] * s, k[2] * k[1] * v + k[0] * s, c + k[2] * k[2] * v),
+                  true);
+}
+
 // Eigenvalues of a symmetric 3x3 matrix (closed form), ascending.
 std::array<double, 3> symmetric_eigenvalues(const SimTK::Mat33& a) {
   const double p1 = a(0, 1) * a(0, 1) + a(0, 2) * a(0, 2) + a(1, 2) * a(1, 2);
@@ -61,7 +72,9 @@ std::array<double, 3> symmetric_eigenvalues(const SimTK::Mat33& a) {
     const double p2 =
         (a(0, 0) - q) * (a(0, 0) - q) + (a(1, 1) - q) * (a(1, 1) - q) + (a(2, 2) - q) * (a(2, 2) - q) + 2 * p1;
     const double p = std::sqrt(p2 / 6);
-    const SimTK::Mat33 b = (1 / p) * (a - q * SimTK::Mat33(1));
+    SimTK::Mat33 b = a;
+    for (int i = 0; i < 3; ++i) b(i, i) -= q;
+    b *= 1 / p;
     const double r = std::clamp(SimTK::det(b) / 2, -1.0, 1.0);
     const double phi = std::acos(r) / 3;
     e[2] = q + 2 * p * std::cos(phi);
@@ -131,6 +144,12 @@ TEST(ShippedRobot, LoadsWithTheContractNames) {
                            "finger_left_link", "finger_right_link", "head_pan_link", "head_tilt_link"})
     ASSERT_NE(m.link(name), nullptr) << name;
 
+  // Depth first in file order: the arm's joints together, parents first.
+  const std::vector<std::string> expected_order = {
+      "base_joint",  "arm_joint_1",       "arm_joint_2",        "arm_joint_3",    "arm_joint_4",    "arm_joint_5",
+      "arm_joint_6", "finger_left_joint", "finger_right_joint", "head_pan_joint", "head_tilt_joint"};
+  ASSERT_EQ(m.joints.size(), expected_order.size());
+  for (std::size_t i = 0; i < expected_order.size(); ++i) EXPECT_EQ(m.joints[i].name, expected_order[i]);
   // Parents first: each joint's parent link is on the ground or on a body built by an earlier joint.
   std::set<int> built{static_cast<int>(SimTK::GroundIndex)};
   for (const Joint& j : m.joints) {
@@ -299,7 +318,7 @@ TEST(HandWritten, RootWeldedAtTheGivenPose) {
   <link name="tip"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
 </robot>)";
   UrdfOptions options;
-  options.pose_ground_root = Transform(Rotation(0.5, SimTK::ZAxis), Vec3(1, 2, 0.3));
+  options.pose_ground_root = Transform(about({0, 0, 1}, 0.5), Vec3(1, 2, 0.3));
   auto r = load_text("welded", text, options);
   ASSERT_TRUE(r->model) << r->diag.format_all();
   EXPECT_EQ(r->model->root_link, "base");
@@ -364,9 +383,8 @@ TEST(HandWritten, SkewAxesFloatingAndPlanarJoints) {
   r->system.realize(state, SimTK::Stage::Position);
 
   // URDF rpy: fixed-axis roll about x, pitch about y, yaw about z, i.e. R = Rz(yaw) Ry(pitch) Rx(roll).
-  const Rotation rpy = Rotation(0.1, SimTK::ZAxis) * Rotation(-0.2, SimTK::YAxis) * Rotation(0.3, SimTK::XAxis);
-  const Transform expected_a =
-      Transform(rpy, Vec3(0.1, 0.2, 0.3)) * Transform(Rotation(pin_q, SimTK::UnitVec3(Vec3(1, 1, 0))));
+  const Rotation rpy = about({0, 0, 1}, 0.1) * about({0, 1, 0}, -0.2) * about({1, 0, 0}, 0.3);
+  const Transform expected_a = Transform(rpy, Vec3(0.1, 0.2, 0.3)) * Transform(about({1, 1, 0}, pin_q));
   const Transform expected_b = expected_a * Transform(Vec3(0, 0, 0.5) + slider_q * Vec3(0, -0.6, 0.8));
   const Transform a = r->matter.getMobilizedBody(m.link("a")->body).getBodyTransform(state);
   const Transform b = r->matter.getMobilizedBody(m.link("b")->body).getBodyTransform(state);
@@ -376,7 +394,7 @@ TEST(HandWritten, SkewAxesFloatingAndPlanarJoints) {
   EXPECT_NEAR((~b.R() * expected_b.R()).convertRotationToAngleAxis()[0], 0, 1e-9);
   const Transform d = plane.getBodyTransform(state);
   EXPECT_NEAR((d.p() - Vec3(1.0, -2.0, 2)).norm(), 0, 1e-12);
-  EXPECT_NEAR((~d.R() * Rotation(0.5, SimTK::ZAxis)).convertRotationToAngleAxis()[0], 0, 1e-9);
+  EXPECT_NEAR((~d.R() * about({0, 0, 1}, 0.5)).convertRotationToAngleAxis()[0], 0, 1e-9);
   const Transform c = r->matter.getMobilizedBody(m.link("c")->body).getBodyTransform(state);
   EXPECT_NEAR((c.p() - Vec3(1, 0, 0)).norm(), 0, 1e-12);
 }
