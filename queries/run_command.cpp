@@ -226,7 +226,14 @@ int run(const RunOptions& o) {
   planner::Plan executed_plan;
   if (executed)
     for (const auto& a : executed->actions)
-      executed_plan.steps.push_back({a.start_s, a.action, a.args, a.end_s - a.start_s, {}});
+      {
+      planner::PlanStep step;
+      step.time = a.start_s;
+      step.action = a.action;
+      step.args = a.args;
+      step.duration = a.end_s - a.start_s;
+      executed_plan.steps.push_back(step);
+    }
   write("gantt.svg",
         gantt_svg(solution->plan, robots, product_set,
                   fmt::format("restock plan for store '{}': makespan {:.3f}{}", store->name(), solution->makespan,

@@ -13,6 +13,10 @@ add_library(restock_simbody INTERFACE)
 target_include_directories(restock_simbody SYSTEM INTERFACE ${Simbody_INCLUDE_DIR})
 target_link_libraries(restock_simbody INTERFACE ${Simbody_LIBRARIES})
 target_compile_options(restock_simbody INTERFACE -UNDEBUG)
+if(RESTOCK_SANITIZE)
+  # GCC 12 warns falsely about array bounds inside Simbody's inlined Rotation constructors.
+  target_compile_options(restock_simbody INTERFACE -Wno-array-bounds)
+endif()
 
 # Every .cpp under the stage folders.
 file(GLOB_RECURSE SIMULATOR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)

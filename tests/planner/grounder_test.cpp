@@ -53,7 +53,6 @@ std::string read_text(const std::string& path) {
   return text.str();
 }
 
-std::string domains_dir() { return std::string(RESTOCK_SOURCE_DIR) + "/planner/domains/"; }
 // restock's clean domain with fixed durations, as the search tests reason about exact makespans.
 std::string fixtures_dir() { return std::string(RESTOCK_SOURCE_DIR) + "/tests/planner/fixtures/fixed-durations-"; }
 

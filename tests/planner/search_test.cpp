@@ -996,8 +996,12 @@ TEST(SearchRestock, ShippedDomainPlansWithDerivedDurationsAndSlots) {
   EXPECT_EQ(count["pick"], 4);
   EXPECT_EQ(count["place"], 4);
   for (const auto& s : r.plan.steps) {
-    if (s.action == "pick") EXPECT_NEAR(s.duration, 6.0, 1e-9);
-    if (s.action == "place") EXPECT_NEAR(s.duration, 4.5, 1e-9);
+    if (s.action == "pick") {
+      EXPECT_NEAR(s.duration, 6.0, 1e-9);
+    }
+    if (s.action == "place") {
+      EXPECT_NEAR(s.duration, 4.5, 1e-9);
+    }
   }
   EXPECT_GT(r.makespan, 4 * (6.0 + 4.5 + 4.6));
 }
