@@ -5,6 +5,7 @@
 // The run folder (--out, default runs/<timestamp>/, never overwritten) holds problem.pddl,
 // domain.pddl, plan.txt, summary.json and gantt.svg; a simulated run adds log.txt,
 // trajectory.csv, final_state.json and frames/ (a top-down map after each action).
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <filesystem>
@@ -12,6 +13,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -36,7 +38,7 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 struct RunOptions {
-  std::string store, out, style = "clean", scenario;
+  std::string store, out, style = "clean", scenario, integrator = "rk-merson";
   double time_limit = 10;
   bool quiet = false, simulate = true, maps = true;
   int max_replans = 3;
@@ -49,23 +51,34 @@ std::string timestamp() {
   return buf;
 }
 
-int run(const RunOptions& o) {
-  auto t0 = Clock::now();
-  planner::DomainStyle style;
-  if (!planner::parse_domain_style(o.style, style)) {
-    std::cerr << "restock run: unknown domain '" << o.style << "' (clean or popf-style)\n";
-    return kUsageError;
-  }
-  reasoner::Diagnostics diag;
+/// What the derive stage found: the placement table (the report's Table II with a reason).
+struct Placements {
+  std::vector<std::string> products;             // in delivery order
+  std::vector<std::vector<std::string>> table;  // header first
+  bool knowledge_errors = false;
+};
+
+/// What the plan stage produced.
+struct Planned {
+  planner::DomainStyle style = planner::DomainStyle::Clean;
+  planner::KbProblem problem;
+  std::string domain_path;
+  planner::Solution solution;
+  int status = kOk;
+};
+
+/// Stage 1: the store's knowledge (ontology, rules, world, product list), evaluated.
+std::unique_ptr<knowledge::Store> load_stage(const RunOptions& o, reasoner::Diagnostics& diag) {
   std::string where = o.store.empty() ? knowledge::Store::default_location() : o.store;
   auto store = knowledge::Store::open(where, diag);
   std::cerr << diag.format_all();
   diag.clear();
-  if (!store) return kInputError;
-  auto& e = store->engine();
-  auto t_knowledge = Clock::now();
+  return store;
+}
 
-  // 1. Where each product goes, and why: the report's Table II with a reason.
+/// Stage 2: where each product goes and why, printed.
+Placements derive_stage(knowledge::Store& store) {
+  auto& e = store.engine();
   std::map<std::string, std::vector<std::vector<std::string>>> facts;
   for (const char* name : {"product", "is_full", "is_not_full", "is_refrigerated", "is_not_refrigerated", "outcome",
                            "integrity_violation", "ontology_problem", "initially_on"})
@@ -79,65 +92,73 @@ int run(const RunOptions& o) {
   for (const auto& r : facts["outcome"]) outcome[r[0]] = {r[1], r[2]};
   std::map<std::string, std::pair<std::string, std::string>> listed;  // product -> (class, weight)
   for (const auto& r : facts["product"]) listed[r[0]] = {r[1], r[2]};
-  std::vector<std::string> products;
-  for (const auto& r : facts["initially_on"]) products.push_back(r[0]);
+  Placements out;
+  for (const auto& r : facts["initially_on"]) out.products.push_back(r[0]);
   for (const auto& [p, w] : outcome)
-    if (std::find(products.begin(), products.end(), p) == products.end()) products.push_back(p);
+    if (std::find(out.products.begin(), out.products.end(), p) == out.products.end()) out.products.push_back(p);
   auto word = [](const std::set<std::string>& yes, const std::set<std::string>& no, const std::string& p) {
     return yes.count(p) ? std::string("yes") : no.count(p) ? std::string("no") : std::string("?");
   };
-  std::vector<std::vector<std::string>> table = {{"Product", "Class", "kg", "Full", "Refrigerated", "Table", "Reason"}};
-  for (const auto& p : products) {
+  out.table = {{"Product", "Class", "kg", "Full", "Refrigerated", "Table", "Reason"}};
+  for (const auto& p : out.products) {
     auto l = listed.count(p) ? listed[p] : std::make_pair(std::string("-"), std::string("-"));
     auto oc = outcome.count(p) ? outcome[p] : std::make_pair(std::string("(stays)"), std::string("no rule applies"));
     std::string kg = l.second;
     if (kg != "-" && kg.find('.') == std::string::npos && kg.find('e') == std::string::npos) kg += ".0";
-    table.push_back({p, l.first, kg, word(full, not_full, p), word(cold, not_cold, p), oc.first, oc.second});
+    out.table.push_back({p, l.first, kg, word(full, not_full, p), word(cold, not_cold, p), oc.first, oc.second});
   }
-  std::cout << "Store '" << store->name() << "': " << products.size() << " products, " << store->world().tables.size()
-            << " tables, " << store->world().robots.size() << (store->world().robots.size() == 1 ? " robot" : " robots")
-            << "\n\nPlacements:\n";
-  print_aligned(std::cout, table, "  ", true);
-  bool knowledge_errors = !facts["integrity_violation"].empty() || !facts["ontology_problem"].empty();
+  std::cout << "Store '" << store.name() << "': " << out.products.size() << " products, "
+            << store.world().tables.size() << " tables, " << store.world().robots.size()
+            << (store.world().robots.size() == 1 ? " robot" : " robots") << "\n\nPlacements:\n";
+  print_aligned(std::cout, out.table, "  ", true);
+  out.knowledge_errors = !facts["integrity_violation"].empty() || !facts["ontology_problem"].empty();
   for (const auto& r : facts["integrity_violation"])
     std::cerr << "restock run: error: integrity violation: '" << r[0] << "': " << r[1] << "\n";
   for (const auto& r : facts["ontology_problem"])
     std::cerr << "restock run: error: ontology problem: '" << r[0] << "': " << r[1] << "\n";
+  return out;
+}
 
-  // 2. The problem, the plan, its validation.
-  // The goals are the rules' goal_on facts, read as a plan-from-query reads any query.
-  auto generated = planner::problem_from_query(*store, "goal_on(P, T)", style, diag);
+/// Stage 3: the problem from the rules' goal_on facts, the plan, its validation; printed.
+std::optional<Planned> plan_stage(knowledge::Store& store, const RunOptions& o, planner::DomainStyle style,
+                                  reasoner::Diagnostics& diag) {
+  Planned out;
+  out.style = style;
+  auto generated = planner::problem_from_query(store, "goal_on(P, T)", style, diag);
   std::cerr << diag.format_all();
   diag.clear();
-  if (!generated) return kInputError;
-  std::set<std::string> skipped_popf;
-  for (const auto& [p, why] : generated->skipped)
-    if (why.find("POPF-style") != std::string::npos) skipped_popf.insert(p);
+  if (!generated) return std::nullopt;
+  out.problem = *generated;
   planner::pddl::Domain domain;
   planner::pddl::Problem problem;
-  std::string domain_path = planner::domain_file(style);
-  if (!planner::read_task(domain_path, "problem.pddl", &generated->pddl, domain, problem, diag)) {
+  out.domain_path = planner::domain_file(style);
+  if (!planner::read_task(out.domain_path, "problem.pddl", &out.problem.pddl, domain, problem, diag)) {
     std::cerr << diag.format_all();
-    return kInputError;
+    return std::nullopt;
   }
   planner::SearchOptions options;
   options.time_limit_s = o.time_limit;
   if (!o.simulate) prepare_last_search(options);  // a simulated run may replan: searches after this one
   auto solution = planner::solve(domain, problem, options, diag);
   std::cerr << diag.format_all();
-  if (!solution) return kInputError;
-  auto t_plan = Clock::now();
-  int status = report_solution(*solution, o.time_limit, true);
-  std::cout << "\nPlan (" << planner::domain_style_name(style) << " domain, " << generated->goals.size() << " goals";
-  if (solution->valid())
-    std::cout << fmt::format(", makespan {:.3f}, valid):\n", solution->makespan)
-              << planner::format_plan(solution->plan);
+  diag.clear();
+  if (!solution) return std::nullopt;
+  out.solution = std::move(*solution);
+  out.status = report_solution(out.solution, o.time_limit, true);
+  std::cout << "\nPlan (" << planner::domain_style_name(style) << " domain, " << out.problem.goals.size() << " goals";
+  if (out.solution.valid())
+    std::cout << fmt::format(", makespan {:.3f}, valid):\n", out.solution.makespan)
+              << planner::format_plan(out.solution.plan);
   else
     std::cout << "): none\n";
-  for (const auto& p : skipped_popf)
-    std::cerr << "restock run: not planned: '" << p << "': the POPF-style domain has no place action for its table\n";
+  for (const auto& [p, why] : out.problem.skipped)
+    if (why.find("POPF-style") != std::string::npos)
+      std::cerr << "restock run: not planned: '" << p << "': the POPF-style domain has no place action for its table\n";
+  return out;
+}
 
-  // 3. The run folder.
+/// The run folder: --out, or runs/<timestamp> (never an existing one).
+std::optional<fs::path> make_run_folder(const RunOptions& o) {
   fs::path dir = o.out.empty() ? fs::path("runs") / timestamp() : fs::path(o.out);
   std::error_code ec;
   if (o.out.empty())  // two runs in one second: the second gets its own folder
@@ -145,57 +166,143 @@ int run(const RunOptions& o) {
   fs::create_directories(dir, ec);
   if (ec) {
     std::cerr << "restock run: cannot create the run folder '" << dir.string() << "': " << ec.message() << "\n";
-    return kInputError;
+    return std::nullopt;
   }
-  auto write = [&](const std::string& name, const std::string& text) {
-    std::ofstream f(dir / name);
-    f << text;
-    if (!f) {
-      std::cerr << "restock run: cannot write '" << (dir / name).string() << "'\n";
-      status = kInputError;
-    }
-  };
-  write("problem.pddl", generated->pddl);
-  {
-    std::ifstream in(domain_path);
-    std::stringstream text;
-    text << in.rdbuf();
-    write("domain.pddl", text.str());
-  }
-  if (solution->valid()) write("plan.txt", planner::format_plan(solution->plan));
-  std::vector<std::string> robots;
-  for (const auto& r : store->world().robots) robots.push_back(r.name);
-  std::set<std::string> product_set(products.begin(), products.end());
+  return dir;
+}
 
-  // 4. Execution in simulation: the robot carries the plan out, weighs what it lifts, and the
-  // knowledge base replans when what it finds disagrees.
-  std::optional<simulator::dispatch::ExecutionResult> executed;
-  bool simulate = o.simulate && solution->valid() && style == planner::DomainStyle::Clean;
-  if (o.simulate && solution->valid() && style != planner::DomainStyle::Clean)
-    std::cerr << "restock run: the simulation executes clean-domain plans; the POPF-style plan is not executed\n";
-  if (simulate) {
-    simulator::dispatch::Scenario scenario;
-    if (!o.scenario.empty()) {
-      auto loaded = simulator::dispatch::load_scenario(o.scenario, diag);
-      std::cerr << diag.format_all();
-      diag.clear();
-      if (!loaded) return kInputError;
-      scenario = *loaded;
-    }
-    simulator::dispatch::ExecuteOptions eo;
-    eo.run_dir = dir.string();
-    eo.maps = o.maps;
-    eo.max_replans = o.max_replans;
-    eo.plan_time_limit_s = o.time_limit;
-    if (!o.quiet) eo.progress = [](const std::string& line) { std::cout << "  " << line << "\n" << std::flush; };
-    std::cout << "\nExecution (simulated):\n";
-    executed = simulator::dispatch::execute(*store, solution->plan, scenario, eo, diag);
+bool write_file(const fs::path& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+  if (!f) std::cerr << "restock run: cannot write '" << path.string() << "'\n";
+  return static_cast<bool>(f);
+}
+
+/// Stage 4: the plan carried out by the simulated robot; the final state printed.
+std::optional<simulator::dispatch::ExecutionResult> execute_stage(knowledge::Store& store, const Planned& planned,
+                                                                  const RunOptions& o, const fs::path& dir,
+                                                                  reasoner::Diagnostics& diag, bool& failed) {
+  failed = false;
+  simulator::dispatch::Scenario scenario;
+  if (!o.scenario.empty()) {
+    auto loaded = simulator::dispatch::load_scenario(o.scenario, diag);
     std::cerr << diag.format_all();
     diag.clear();
-    if (!executed) return kInputError;
+    if (!loaded) {
+      failed = true;
+      return std::nullopt;
+    }
+    scenario = *loaded;
+  }
+  simulator::dispatch::ExecuteOptions eo;
+  eo.run_dir = dir.string();
+  eo.maps = o.maps;
+  eo.max_replans = o.max_replans;
+  eo.plan_time_limit_s = o.time_limit;
+  eo.integrator = o.integrator;
+  if (!o.quiet) eo.progress = [](const std::string& line) { std::cout << "  " << line << "\n" << std::flush; };
+  std::cout << "\nExecution (simulated):\n";
+  auto executed = simulator::dispatch::execute(store, planned.solution.plan, scenario, eo, diag);
+  std::cerr << diag.format_all();
+  diag.clear();
+  if (!executed) {
+    failed = true;
+    return std::nullopt;
+  }
+  std::cout << "\nFinal state (from the physics):\n";
+  std::vector<std::vector<std::string>> rows = {{"Product", "Rests on", "x", "y", "z", "At rest"}};
+  for (const auto& p : executed->products)
+    rows.push_back({p.tag, p.place, fmt::format("{:.3f}", p.x_m), fmt::format("{:.3f}", p.y_m),
+                    fmt::format("{:.3f}", p.z_m), p.resting ? "yes" : "no"});
+  print_aligned(std::cout, rows, "  ", true);
+  std::cout << fmt::format("  {:.1f} s simulated in {:.1f} s ({:.1f}x real time), {} replan{}\n",
+                           executed->sim_seconds, executed->wall_seconds,
+                           executed->sim_seconds / std::max(executed->wall_seconds, 1e-9), executed->replans,
+                           executed->replans == 1 ? "" : "s");
+  if (!executed->completed)
+    std::cerr << "restock run: error: the simulated robot did not reach every goal"
+              << (executed->stop_reason.empty() ? "" : ": " + executed->stop_reason) << "\n";
+  return executed;
+}
+
+/// Stage 5: the run folder's files: problem, domain, plan, Gantt chart, summary, and for a
+/// simulated run the log, the final state (trajectory.csv and frames/ are written as it runs).
+bool report_stage(knowledge::Store& store, const Placements& placements, const Planned& planned,
+                  const simulator::dispatch::ExecutionResult* executed, const fs::path& dir,
+                  const std::map<std::string, double>& timings) {
+  bool ok = write_file(dir / "problem.pddl", planned.problem.pddl);
+  {
+    std::ifstream in(planned.domain_path);
+    std::stringstream text;
+    text << in.rdbuf();
+    ok = write_file(dir / "domain.pddl", text.str()) && ok;
+  }
+  const planner::Solution& solution = planned.solution;
+  if (solution.valid()) ok = write_file(dir / "plan.txt", planner::format_plan(solution.plan)) && ok;
+  std::vector<std::string> robots;
+  for (const auto& r : store.world().robots) robots.push_back(r.name);
+  std::set<std::string> product_set(placements.products.begin(), placements.products.end());
+  planner::Plan executed_plan;
+  if (executed)
+    for (const auto& a : executed->actions) {
+      planner::PlanStep step;
+      step.time = a.start_s;
+      step.action = a.action;
+      step.args = a.args;
+      step.duration = a.end_s - a.start_s;
+      executed_plan.steps.push_back(step);
+    }
+  ok = write_file(dir / "gantt.svg",
+                  gantt_svg(solution.plan, robots, product_set,
+                            fmt::format("restock plan for store '{}': makespan {:.3f}{}", store.name(),
+                                        solution.makespan,
+                                        executed ? fmt::format(", executed in {:.3f} s", executed->sim_seconds) : ""),
+                            executed ? &executed_plan : nullptr)) &&
+       ok;
+  nlohmann::json summary;
+  summary["store"] = {{"name", store.name()}, {"manifest", store.manifest()}};
+  summary["domain"] = planner::domain_style_name(planned.style);
+  nlohmann::json rows = nlohmann::json::array();
+  std::set<std::string> with_goal;
+  for (const auto& g : planned.problem.goals) with_goal.insert(g.product);
+  for (std::size_t i = 1; i < placements.table.size(); ++i) {
+    const auto& r = placements.table[i];
+    rows.push_back({{"tag", r[0]},
+                    {"class", r[1]},
+                    {"weight_kg", r[2] == "-" ? nlohmann::json() : nlohmann::json(std::stod(r[2]))},
+                    {"full", r[3]},
+                    {"refrigerated", r[4]},
+                    {"table", r[5]},
+                    {"reason", r[6]},
+                    {"planned", with_goal.count(r[0]) > 0}});
+  }
+  summary["products"] = rows;
+  nlohmann::json findings = nlohmann::json::array();
+  for (const auto& f : store.findings())
+    findings.push_back({{"subject", f.subject},
+                        {"message", f.message},
+                        {"where", f.where},
+                        {"kind", f.kind == knowledge::Finding::Kind::NeedsInspection      ? "needs inspection"
+                                 : f.kind == knowledge::Finding::Kind::Unplaceable        ? "unplaceable"
+                                 : f.kind == knowledge::Finding::Kind::IntegrityViolation ? "integrity violation"
+                                                                                          : "ontology problem"}});
+  summary["findings"] = findings;
+  nlohmann::json steps = nlohmann::json::array();
+  for (const auto& s : solution.plan.steps)
+    steps.push_back({{"time", s.time}, {"action", s.action}, {"args", s.args}, {"duration", s.duration}});
+  summary["plan"] = {{"found", solution.outcome == planner::SearchOutcome::Solved},
+                     {"valid", solution.valid()},
+                     {"makespan", solution.makespan},
+                     {"steps", steps},
+                     {"expanded", solution.search.expanded},
+                     {"evaluated", solution.search.evaluated},
+                     {"ground_actions", solution.grounding.ground_actions}};
+  summary["timings_s"] = timings;
+  std::vector<std::string> files = {"problem.pddl", "domain.pddl", "plan.txt", "summary.json", "gantt.svg"};
+  if (executed) {
     std::string log_text;
     for (const auto& line : executed->log) log_text += line + "\n";
-    write("log.txt", log_text);
+    ok = write_file(dir / "log.txt", log_text) && ok;
     nlohmann::json final_products = nlohmann::json::array();
     for (const auto& p : executed->products)
       final_products.push_back({{"tag", p.tag}, {"table", p.place}, {"x", p.x_m}, {"y", p.y_m}, {"z", p.z_m},
@@ -206,83 +313,7 @@ int run(const RunOptions& o) {
                                   {"replans", executed->replans},
                                   {"completed", executed->completed}};
     if (!executed->stop_reason.empty()) final_state["stop_reason"] = executed->stop_reason;
-    write("final_state.json", final_state.dump(2) + "\n");
-    std::cout << "\nFinal state (from the physics):\n";
-    std::vector<std::vector<std::string>> rows = {{"Product", "Rests on", "x", "y", "z", "At rest"}};
-    for (const auto& p : executed->products)
-      rows.push_back({p.tag, p.place, fmt::format("{:.3f}", p.x_m), fmt::format("{:.3f}", p.y_m),
-                      fmt::format("{:.3f}", p.z_m), p.resting ? "yes" : "no"});
-    print_aligned(std::cout, rows, "  ", true);
-    std::cout << fmt::format("  {:.1f} s simulated in {:.1f} s ({:.1f}x real time), {} replan{}\n",
-                             executed->sim_seconds, executed->wall_seconds,
-                             executed->sim_seconds / std::max(executed->wall_seconds, 1e-9), executed->replans,
-                             executed->replans == 1 ? "" : "s");
-    if (!executed->completed) {
-      std::cerr << "restock run: error: the simulated robot did not reach every goal"
-                << (executed->stop_reason.empty() ? "" : ": " + executed->stop_reason) << "\n";
-      if (status == kOk) status = kExecutionFailed;
-    }
-  }
-  planner::Plan executed_plan;
-  if (executed)
-    for (const auto& a : executed->actions)
-      {
-      planner::PlanStep step;
-      step.time = a.start_s;
-      step.action = a.action;
-      step.args = a.args;
-      step.duration = a.end_s - a.start_s;
-      executed_plan.steps.push_back(step);
-    }
-  write("gantt.svg",
-        gantt_svg(solution->plan, robots, product_set,
-                  fmt::format("restock plan for store '{}': makespan {:.3f}{}", store->name(), solution->makespan,
-                              executed ? fmt::format(", executed in {:.3f} s", executed->sim_seconds) : ""),
-                  executed ? &executed_plan : nullptr));
-  nlohmann::json summary;
-  summary["store"] = {{"name", store->name()}, {"manifest", store->manifest()}};
-  summary["domain"] = planner::domain_style_name(style);
-  nlohmann::json rows = nlohmann::json::array();
-  std::set<std::string> planned;
-  for (const auto& g : generated->goals) planned.insert(g.product);
-  for (std::size_t i = 1; i < table.size(); ++i) {
-    const auto& r = table[i];
-    rows.push_back({{"tag", r[0]},
-                    {"class", r[1]},
-                    {"weight_kg", r[2] == "-" ? nlohmann::json() : nlohmann::json(std::stod(r[2]))},
-                    {"full", r[3]},
-                    {"refrigerated", r[4]},
-                    {"table", r[5]},
-                    {"reason", r[6]},
-                    {"planned", planned.count(r[0]) > 0}});
-  }
-  summary["products"] = rows;
-  nlohmann::json findings = nlohmann::json::array();
-  for (const auto& f : store->findings())
-    findings.push_back({{"subject", f.subject},
-                        {"message", f.message},
-                        {"where", f.where},
-                        {"kind", f.kind == knowledge::Finding::Kind::NeedsInspection      ? "needs inspection"
-                                 : f.kind == knowledge::Finding::Kind::Unplaceable        ? "unplaceable"
-                                 : f.kind == knowledge::Finding::Kind::IntegrityViolation ? "integrity violation"
-                                                                                          : "ontology problem"}});
-  summary["findings"] = findings;
-  nlohmann::json steps = nlohmann::json::array();
-  for (const auto& s : solution->plan.steps)
-    steps.push_back({{"time", s.time}, {"action", s.action}, {"args", s.args}, {"duration", s.duration}});
-  summary["plan"] = {{"found", solution->outcome == planner::SearchOutcome::Solved},
-                     {"valid", solution->valid()},
-                     {"makespan", solution->makespan},
-                     {"steps", steps},
-                     {"expanded", solution->search.expanded},
-                     {"evaluated", solution->search.evaluated},
-                     {"ground_actions", solution->grounding.ground_actions}};
-  auto seconds = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
-  summary["timings_s"] = {{"knowledge", seconds(t0, t_knowledge)},
-                          {"planning", seconds(t_knowledge, t_plan)},
-                          {"total", seconds(t0, Clock::now())}};
-  std::vector<std::string> files = {"problem.pddl", "domain.pddl", "plan.txt", "summary.json", "gantt.svg"};
-  if (executed) {
+    ok = write_file(dir / "final_state.json", final_state.dump(2) + "\n") && ok;
     nlohmann::json actions = nlohmann::json::array();
     for (const auto& a : executed->actions)
       actions.push_back({{"robot", a.robot},
@@ -302,11 +333,49 @@ int run(const RunOptions& o) {
     for (const char* f : {"log.txt", "trajectory.csv", "final_state.json", "frames/"}) files.push_back(f);
   }
   summary["files"] = files;
-  write("summary.json", summary.dump(2) + "\n");
+  ok = write_file(dir / "summary.json", summary.dump(2) + "\n") && ok;
   std::string file_list;
   for (const auto& f : files) file_list += (file_list.empty() ? "" : ", ") + f;
   std::cout << "\nRun folder: " << dir.string() << " (" << file_list << ")\n";
-  if (status == kOk && knowledge_errors) status = kInputError;
+  return ok;
+}
+
+int run(const RunOptions& o) {
+  auto t0 = Clock::now();
+  auto seconds = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
+  planner::DomainStyle style;
+  if (!planner::parse_domain_style(o.style, style)) {
+    std::cerr << "restock run: unknown domain '" << o.style << "' (clean or popf-style)\n";
+    return kUsageError;
+  }
+  reasoner::Diagnostics diag;
+  auto store = load_stage(o, diag);
+  if (!store) return kInputError;
+  auto t_knowledge = Clock::now();
+  Placements placements = derive_stage(*store);
+  auto planned = plan_stage(*store, o, style, diag);
+  if (!planned) return kInputError;
+  auto t_plan = Clock::now();
+  int status = planned->status;
+  auto dir = make_run_folder(o);
+  if (!dir) return kInputError;
+  std::optional<simulator::dispatch::ExecutionResult> executed;
+  if (o.simulate && planned->solution.valid()) {
+    if (style != planner::DomainStyle::Clean) {
+      std::cerr << "restock run: the simulation executes clean-domain plans; the POPF-style plan is not executed\n";
+    } else {
+      bool failed = false;
+      executed = execute_stage(*store, *planned, o, *dir, diag, failed);
+      if (failed) return kInputError;
+      if (!executed->completed && status == kOk) status = kExecutionFailed;
+    }
+  }
+  std::map<std::string, double> timings = {{"knowledge", seconds(t0, t_knowledge)},
+                                           {"planning", seconds(t_knowledge, t_plan)}};
+  if (executed) timings["execution"] = executed->wall_seconds;
+  timings["total"] = seconds(t0, Clock::now());
+  if (!report_stage(*store, placements, *planned, executed ? &*executed : nullptr, *dir, timings)) status = kInputError;
+  if (status == kOk && placements.knowledge_errors) status = kInputError;
   if (status == kOk && store->input_had_errors()) status = kInputError;
   return status;
 }
@@ -328,6 +397,9 @@ Runner add_run_command(CLI::App& app) {
                   "YAML file of differences to inject (true masses, missing products, sensor noise)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--max-replans", o->max_replans, "Replans allowed before the run stops")->capture_default_str();
+  cmd->add_option("--integrator", o->integrator, "Simbody integrator of the simulation")
+      ->capture_default_str()
+      ->check(CLI::IsMember(simulator::dispatch::integrator_names()));
   cmd->add_flag("--no-maps", [o](std::int64_t) { o->maps = false; }, "No map PNG after each action");
   cmd->add_flag("-q,--quiet", o->quiet, "No progress line per action");
   return [cmd, o]() -> int {

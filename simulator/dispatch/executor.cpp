@@ -319,8 +319,27 @@ bool Executor::set_up() {
       targets.joints[j] = control::JointMove{q, q, 0, 0};
     }
   }
-  integrator_ = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(scene_->system);
-  integrator_->setAccuracy(std::getenv("RESTOCK_SIM_ACCURACY") ? std::atof(std::getenv("RESTOCK_SIM_ACCURACY")) : 1e-3);
+  const std::string& name = options_.integrator;
+  SimTK::MultibodySystem& sys = scene_->system;
+  if (name == "rk-merson")
+    integrator_ = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(sys);
+  else if (name == "rk3")
+    integrator_ = std::make_unique<SimTK::RungeKutta3Integrator>(sys);
+  else if (name == "rk-feldberg")
+    integrator_ = std::make_unique<SimTK::RungeKuttaFeldbergIntegrator>(sys);
+  else if (name == "verlet")
+    integrator_ = std::make_unique<SimTK::VerletIntegrator>(sys);
+  else if (name == "semi-explicit-euler2")
+    integrator_ = std::make_unique<SimTK::SemiExplicitEuler2Integrator>(sys);
+  else if (name == "cpodes")
+    integrator_ = std::make_unique<SimTK::CPodesIntegrator>(sys);
+  else {
+    std::string list;
+    for (const auto& n : integrator_names()) list += (list.empty() ? "" : ", ") + n;
+    diag_.error({}, "unknown integrator '" + name + "' (expected " + list + ")");
+    return false;
+  }
+  integrator_->setAccuracy(options_.accuracy);
   integrator_->setMaximumStepSize(options_.control_period_s);
   integrator_->initialize(state);
   activities_.resize(scene_->robots().size());
@@ -1007,6 +1026,10 @@ std::optional<ExecutionResult> Executor::run(const planner::Plan& plan) {
 }
 
 }  // namespace
+
+std::vector<std::string> integrator_names() {
+  return {"rk-merson", "rk3", "rk-feldberg", "verlet", "semi-explicit-euler2", "cpodes"};
+}
 
 std::optional<ExecutionResult> execute(knowledge::Store& store, const planner::Plan& plan, const Scenario& scenario,
                                        const ExecuteOptions& options, reasoner::Diagnostics& diag) {

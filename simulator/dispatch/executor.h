@@ -37,6 +37,8 @@ struct ExecuteOptions {
   int max_replans = 3;
   double overrun_fraction = 0.10;    // an action this much longer than planned (and 0.5 s) is reported
   double plan_time_limit_s = 10;     // CPU seconds per replan
+  std::string integrator = "rk-merson";  // rk-merson, rk3, rk-feldberg, verlet, semi-explicit-euler2, cpodes
+  double accuracy = 1e-3;            // the integrator's relative accuracy
   std::string run_dir;               // where trajectory.csv, log.txt and frames/ go ("" : nowhere)
   bool maps = true;                  // a top-down map PNG after each action
   std::function<void(const std::string&)> progress;  // one line per action
@@ -70,6 +72,9 @@ struct ExecutionResult {
   double sim_seconds = 0, wall_seconds = 0;
   double max_tcp_error_m = 0;  // the largest distance of the tool from its target at a grasp or release
 };
+
+/// The integrators ExecuteOptions::integrator may name.
+std::vector<std::string> integrator_names();
 
 /// Runs `plan` (the plan for the store's current goals) on a simulation of the store's world.
 /// Errors that prevent a simulation at all (a robot file that does not load, a table out of
