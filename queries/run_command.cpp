@@ -242,18 +242,25 @@ bool report_stage(knowledge::Store& store, const Placements& placements, const P
   std::vector<std::string> robots;
   for (const auto& r : store.world().robots) robots.push_back(r.name);
   std::set<std::string> product_set(placements.products.begin(), placements.products.end());
-  planner::Plan executed_plan;
-  if (executed)
+  // A simulated run shows each executed action under the plan step it carried out (after a
+  // replan, the step of the new plan, in simulation time).
+  planner::Plan executed_plan, planned_plan = solution.plan;
+  if (executed) {
+    planned_plan.steps.clear();
     for (const auto& a : executed->actions) {
       planner::PlanStep step;
-      step.time = a.start_s;
       step.action = a.action;
       step.args = a.args;
+      step.time = a.planned_start_s;
+      step.duration = a.planned_duration_s;
+      planned_plan.steps.push_back(step);
+      step.time = a.start_s;
       step.duration = a.end_s - a.start_s;
       executed_plan.steps.push_back(step);
     }
+  }
   ok = write_file(dir / "gantt.svg",
-                  gantt_svg(solution.plan, robots, product_set,
+                  gantt_svg(planned_plan, robots, product_set,
                             fmt::format("restock plan for store '{}': makespan {:.3f}{}", store.name(),
                                         solution.makespan,
                                         executed ? fmt::format(", executed in {:.3f} s", executed->sim_seconds) : ""),

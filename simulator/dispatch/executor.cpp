@@ -202,6 +202,7 @@ class Executor {
   ExecutionResult result_;
   std::ofstream trajectory_;
   double next_trajectory_s_ = 0;
+  double last_sleep_check_s_ = 0;
   int map_count_ = 0;
 };
 
@@ -340,7 +341,10 @@ bool Executor::set_up() {
     return false;
   }
   integrator_->setAccuracy(options_.accuracy);
-  integrator_->setMaximumStepSize(options_.control_period_s);
+  // Steps end exactly at the control ticks: no interpolated states to build (a State copy is
+  // the largest cost of a step in a scene with many products).
+  integrator_->setAllowInterpolation(false);
+  integrator_->setMaximumStepSize(0.02);  // no contact is stepped over
   integrator_->initialize(state);
   activities_.resize(scene_->robots().size());
   queues_.resize(scene_->robots().size());
@@ -472,6 +476,7 @@ void Executor::step_to(double t) {
 void Executor::sleep_resting_products() {
   // Products at rest are locked (as game engines put bodies to sleep) until a gripper takes them.
   const State& state = integrator_->getState();
+  if (state.getTime() < last_sleep_check_s_ + 0.05 - 1e-9) return;  // 20 checks a second are enough
   std::set<SimTK::MobilizedBodyIndex> held;
   for (std::size_t r = 0; r < activities_.size(); ++r)
     if (controllers_->targets(r).holding) held.insert(controllers_->targets(r).held_body);
@@ -484,11 +489,12 @@ void Executor::sleep_resting_products() {
     }
     auto [v, w] = scene_->product_speed(state, p);
     if (v < 2e-3 && w < 2e-2)
-      quiet_s_[p.tag] += options_.control_period_s;
+      quiet_s_[p.tag] += state.getTime() - last_sleep_check_s_;
     else
       quiet_s_[p.tag] = 0;
     if (quiet_s_[p.tag] >= 0.3) to_lock.push_back(p.body);
   }
+  last_sleep_check_s_ = state.getTime();
   static const bool trace = std::getenv("RESTOCK_SIM_TRACE") != nullptr;
   if (trace)
     for (const auto& p : scene_->products())
@@ -977,7 +983,19 @@ std::optional<ExecutionResult> Executor::run(const planner::Plan& plan) {
       log(result_.stop_reason);
       break;
     }
-    step_to(now + dt);
+    // Step to the next control tick, or sooner to the end of a phase or a planned start, so
+    // that phases last exactly their time whatever the tick.
+    double next = now + dt;
+    for (std::size_t r = 0; r < activities_.size(); ++r) {
+      if (activities_[r].busy && !activities_[r].phases.empty()) {
+        const Phase& phase = activities_[r].phases.front();
+        next = std::min(next, std::max(phase.end_s, now + 1e-6));
+        if (phase.name == "weigh") next = std::min(next, now + options_.weigh_period_s);
+      } else if (!queues_[r].empty()) {
+        next = std::min(next, std::max(queues_[r].front().second, now + 1e-6));
+      }
+    }
+    step_to(next);
     for (std::size_t r = 0; r < activities_.size(); ++r) {
       if (activities_[r].busy) last_progress = integrator_->getTime();
       advance(r);
@@ -1034,8 +1052,16 @@ std::vector<std::string> integrator_names() {
 std::optional<ExecutionResult> execute(knowledge::Store& store, const planner::Plan& plan, const Scenario& scenario,
                                        const ExecuteOptions& options, reasoner::Diagnostics& diag) {
   Executor executor(store, scenario, options, diag);
-  if (!executor.set_up()) return std::nullopt;
-  return executor.run(plan);
+  try {
+    if (!executor.set_up()) return std::nullopt;
+    return executor.run(plan);
+  } catch (const std::exception& e) {
+    // Simbody reports a failed integration (or a bad model) by exception: the run ends with it.
+    std::string what = e.what();
+    while (!what.empty() && (what.back() == '\n' || what.back() == ' ')) what.pop_back();
+    diag.error({}, "the simulation failed (integrator '" + options.integrator + "'): " + what);
+    return std::nullopt;
+  }
 }
 
 }  // namespace restock::simulator::dispatch

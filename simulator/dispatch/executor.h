@@ -32,7 +32,8 @@ struct Scenario {
 std::optional<Scenario> load_scenario(const std::string& path, reasoner::Diagnostics& diag);
 
 struct ExecuteOptions {
-  double control_period_s = 0.02;    // targets and sensing are updated this often
+  double control_period_s = 0.1;     // at least this often the dispatcher looks (phases end exactly)
+  double weigh_period_s = 0.02;      // the wrist is read this often while weighing
   double trajectory_period_s = 0.1;  // trajectory.csv rows
   int max_replans = 3;
   double overrun_fraction = 0.10;    // an action this much longer than planned (and 0.5 s) is reported
