@@ -117,5 +117,63 @@ TEST(Scene, ArmBringsTheGripperWithinTwoMillimetresOfItsTarget) {
   EXPECT_LT((tcp - target.p()).norm(), 0.002) << tcp;
 }
 
+// A product gripped by the grasp spring rises with the arm, and the wrist's force weighs it;
+// released over the table top, it comes to rest there.
+TEST(Scene, GraspLiftWeighAndRelease) {
+  knowledge::World world = default_world();
+  // The robot at the stock table's waypoint, a 0.6 kg cube in front of it on the table top.
+  const auto* wp = world.waypoint(world.tables[0].waypoint);
+  world.robots[0].start = wp->name;
+  Transform top = world::Scene::pose_ground_table_top(world.tables[0]);
+  double half = world.geometry.product_size_m / 2;
+  std::vector<world::ProductSpec> products = {{"cube", 0.6, top * Transform(Vec3(-0.1, 0.0, half))}};
+  Sim sim(world, products);
+  sim.run_to(0.5);
+  const auto& robot = sim.scene->robots()[0];
+  auto& targets = sim.controllers->targets(0);
+  const world::SceneProduct& cube = *sim.scene->product("cube");
+  Vec3 p_cube = sim.scene->pose_ground_product(sim.state(), cube).p();
+  auto move_arm_to = [&](const Vec3& p, double start, double duration) {
+    Transform target = model::top_down_pose(p, wp->yaw_rad);
+    model::IkResult ik =
+        model::solve_ik(sim.scene->matter, sim.state(), robot.model, *robot.tcp, robot.arm_joints, target);
+    ASSERT_TRUE(ik.converged) << p;
+    for (std::size_t i = 0; i < robot.arm_joints.size(); ++i) {
+      int j = robot.arm_joints[i];
+      double q, v;
+      targets.joints[j].evaluate(start, q, v);
+      targets.joints[j] = control::JointMove{q, ik.q[i], start, duration};
+    }
+    sim.integrator->reinitialize(SimTK::Stage::Instance, false);
+    sim.run_to(start + duration + 0.5);
+  };
+  move_arm_to(p_cube + Vec3(0, 0, 0.15), 0.5, 1.5);
+  move_arm_to(p_cube, 2.5, 1.0);
+  // Gripped: the spring holds the product where it is in the tool's frame.
+  SimTK::State state = sim.state();
+  sim.scene->system.realize(state, SimTK::Stage::Position);
+  Transform tcp = model::pose_ground_link(sim.scene->matter, state, *robot.tcp);
+  Transform rel = ~tcp * sim.scene->pose_ground_product(state, cube);
+  ASSERT_LT(rel.p().norm(), 0.005) << rel.p();
+  targets.holding = true;
+  targets.held_body = cube.body;
+  targets.pose_tcp_product = rel;
+  targets.believed_mass_kg = 0.6;
+  move_arm_to(p_cube + Vec3(0, 0, 0.2), 4.0, 1.0);
+  Vec3 lifted = sim.scene->pose_ground_product(sim.state(), cube).p();
+  EXPECT_NEAR(lifted[2], p_cube[2] + 0.2, 0.005);
+  EXPECT_EQ(sim.scene->resting_place(sim.state(), cube), "");
+  state = sim.state();
+  sim.scene->system.realize(state, SimTK::Stage::Velocity);
+  EXPECT_NEAR(sim.controllers->grasp_force(state, 0)[2] / 9.81, 0.6, 0.01);
+  // Down again to just above the top, released: it rests on the table.
+  move_arm_to(p_cube + Vec3(0, 0, 0.003), 5.5, 1.0);
+  targets.holding = false;
+  sim.integrator->reinitialize(SimTK::Stage::Instance, false);
+  sim.run_to(8.0);
+  EXPECT_EQ(sim.scene->resting_place(sim.state(), cube), world.tables[0].name);
+  EXPECT_LT(sim.scene->product_speed(sim.state(), cube).first, 1e-3);
+}
+
 }  // namespace
 }  // namespace restock::simulator
