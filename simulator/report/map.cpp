@@ -34,7 +34,7 @@ bool write_map_png(const std::string& path, const world::Scene& scene, const Sim
   for (const auto& t : world.tables) grow(t.x_m, t.y_m);
   const double margin = 0.8, scale = 160;  // metres, pixels per metre
   x0 -= margin, x1 += margin, y0 -= margin, y1 += margin;
-  const int width = static_cast<int>((y1 - y0) * scale), height = static_cast<int>((x1 - x0) * scale) + 30;
+  const int width = static_cast<int>((y1 - y0) * scale), height = static_cast<int>((x1 - x0) * scale) + 56;
   cv::Mat img(height, width, CV_8UC3, cv::Scalar(250, 250, 250));
   // Store x points up the picture, y to the left (seen from above).
   auto px = [&](double x, double y) {
@@ -83,6 +83,20 @@ bool write_map_png(const std::string& path, const world::Scene& scene, const Sim
       cv::circle(img, px(pose.p()[0], pose.p()[1]), 9, cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
   }
   cv::putText(img, caption, cv::Point(8, 20), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(20, 20, 20), 1, cv::LINE_AA);
+  // Legend: products are coloured by the kind of table the rules send them to.
+  std::vector<std::string> kinds;
+  for (const auto& t : world.tables)
+    if (t.kind != "stock" && std::find(kinds.begin(), kinds.end(), t.kind) == kinds.end()) kinds.push_back(t.kind);
+  int x = 8;
+  cv::putText(img, "product goes to:", cv::Point(x, height - 10), cv::FONT_HERSHEY_SIMPLEX, 0.4,
+              cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
+  x += 120;
+  for (const auto& kind : kinds) {
+    cv::rectangle(img, cv::Rect(x, height - 20, 10, 10), kind_colour(kind), -1);
+    cv::putText(img, kind, cv::Point(x + 14, height - 10), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(60, 60, 60), 1,
+                cv::LINE_AA);
+    x += 24 + 8 * static_cast<int>(kind.size());
+  }
   return cv::imwrite(path, img);
 }
 
