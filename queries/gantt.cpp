@@ -46,8 +46,7 @@ double nice_step(double span) {
 }  // namespace
 
 std::string gantt_svg(const planner::Plan& plan, const std::vector<std::string>& robots,
-                      const std::set<std::string>& products, const std::string& title,
-                      const planner::Plan* executed) {
+                      const std::set<std::string>& products, const std::string& title, const planner::Plan* executed) {
   std::vector<std::string> rows = robots;
   auto row_of = [&](const planner::PlanStep& s) -> std::size_t {
     for (const auto& a : s.args)

@@ -53,7 +53,7 @@ std::string timestamp() {
 
 /// What the derive stage found: the placement table (the report's Table II with a reason).
 struct Placements {
-  std::vector<std::string> products;             // in delivery order
+  std::vector<std::string> products;            // in delivery order
   std::vector<std::vector<std::string>> table;  // header first
   bool knowledge_errors = false;
 };
@@ -107,9 +107,9 @@ Placements derive_stage(knowledge::Store& store) {
     if (kg != "-" && kg.find('.') == std::string::npos && kg.find('e') == std::string::npos) kg += ".0";
     out.table.push_back({p, l.first, kg, word(full, not_full, p), word(cold, not_cold, p), oc.first, oc.second});
   }
-  std::cout << "Store '" << store.name() << "': " << out.products.size() << " products, "
-            << store.world().tables.size() << " tables, " << store.world().robots.size()
-            << (store.world().robots.size() == 1 ? " robot" : " robots") << "\n\nPlacements:\n";
+  std::cout << "Store '" << store.name() << "': " << out.products.size() << " products, " << store.world().tables.size()
+            << " tables, " << store.world().robots.size() << (store.world().robots.size() == 1 ? " robot" : " robots")
+            << "\n\nPlacements:\n";
   print_aligned(std::cout, out.table, "  ", true);
   out.knowledge_errors = !facts["integrity_violation"].empty() || !facts["ontology_problem"].empty();
   for (const auto& r : facts["integrity_violation"])
@@ -215,10 +215,9 @@ std::optional<simulator::dispatch::ExecutionResult> execute_stage(knowledge::Sto
     rows.push_back({p.tag, p.place, fmt::format("{:.3f}", p.x_m), fmt::format("{:.3f}", p.y_m),
                     fmt::format("{:.3f}", p.z_m), p.resting ? "yes" : "no"});
   print_aligned(std::cout, rows, "  ", true);
-  std::cout << fmt::format("  {:.1f} s simulated in {:.1f} s ({:.1f}x real time), {} replan{}\n",
-                           executed->sim_seconds, executed->wall_seconds,
-                           executed->sim_seconds / std::max(executed->wall_seconds, 1e-9), executed->replans,
-                           executed->replans == 1 ? "" : "s");
+  std::cout << fmt::format("  {:.1f} s simulated in {:.1f} s ({:.1f}x real time), {} replan{}\n", executed->sim_seconds,
+                           executed->wall_seconds, executed->sim_seconds / std::max(executed->wall_seconds, 1e-9),
+                           executed->replans, executed->replans == 1 ? "" : "s");
   if (!executed->completed)
     std::cerr << "restock run: error: the simulated robot did not reach every goal"
               << (executed->stop_reason.empty() ? "" : ": " + executed->stop_reason) << "\n";
@@ -259,12 +258,12 @@ bool report_stage(knowledge::Store& store, const Placements& placements, const P
       executed_plan.steps.push_back(step);
     }
   }
-  ok = write_file(dir / "gantt.svg",
-                  gantt_svg(planned_plan, robots, product_set,
-                            fmt::format("restock plan for store '{}': makespan {:.3f}{}", store.name(),
-                                        solution.makespan,
-                                        executed ? fmt::format(", executed in {:.3f} s", executed->sim_seconds) : ""),
-                            executed ? &executed_plan : nullptr)) &&
+  ok = write_file(
+           dir / "gantt.svg",
+           gantt_svg(planned_plan, robots, product_set,
+                     fmt::format("restock plan for store '{}': makespan {:.3f}{}", store.name(), solution.makespan,
+                                 executed ? fmt::format(", executed in {:.3f} s", executed->sim_seconds) : ""),
+                     executed ? &executed_plan : nullptr)) &&
        ok;
   nlohmann::json summary;
   summary["store"] = {{"name", store.name()}, {"manifest", store.manifest()}};
@@ -312,8 +311,8 @@ bool report_stage(knowledge::Store& store, const Placements& placements, const P
     ok = write_file(dir / "log.txt", log_text) && ok;
     nlohmann::json final_products = nlohmann::json::array();
     for (const auto& p : executed->products)
-      final_products.push_back({{"tag", p.tag}, {"table", p.place}, {"x", p.x_m}, {"y", p.y_m}, {"z", p.z_m},
-                                {"resting", p.resting}});
+      final_products.push_back(
+          {{"tag", p.tag}, {"table", p.place}, {"x", p.x_m}, {"y", p.y_m}, {"z", p.z_m}, {"resting", p.resting}});
     nlohmann::json final_state = {{"products", final_products},
                                   {"sim_seconds", executed->sim_seconds},
                                   {"wall_seconds", executed->wall_seconds},
@@ -399,7 +398,8 @@ Runner add_run_command(CLI::App& app) {
   cmd->add_option("--time-limit", o->time_limit, "Seconds of CPU for planning (and for each replan)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->add_flag("--no-sim", [o](std::int64_t) { o->simulate = false; }, "Plan only: do not execute in simulation");
+  cmd->add_flag(
+      "--no-sim", [o](std::int64_t) { o->simulate = false; }, "Plan only: do not execute in simulation");
   cmd->add_option("--scenario", o->scenario,
                   "YAML file of differences to inject (true masses, missing products, sensor noise)")
       ->check(CLI::ExistingFile);
@@ -407,7 +407,8 @@ Runner add_run_command(CLI::App& app) {
   cmd->add_option("--integrator", o->integrator, "Simbody integrator of the simulation")
       ->capture_default_str()
       ->check(CLI::IsMember(simulator::dispatch::integrator_names()));
-  cmd->add_flag("--no-maps", [o](std::int64_t) { o->maps = false; }, "No map PNG after each action");
+  cmd->add_flag(
+      "--no-maps", [o](std::int64_t) { o->maps = false; }, "No map PNG after each action");
   cmd->add_flag("-q,--quiet", o->quiet, "No progress line per action");
   return [cmd, o]() -> int {
     if (!cmd->parsed()) return -1;

@@ -189,8 +189,8 @@ void read_geometry(YamlReader& y, const YAML::Node& doc, const std::string& path
     }
   }
   // The arm's phases: the shipped robot's controller timing unless the world says otherwise.
-  g.arm_phases = {{"pick", "approach", 1.5}, {"pick", "descend", 1.0}, {"pick", "grip", 0.5},
-                  {"pick", "lift", 1.0},     {"pick", "weigh", 0.5},   {"pick", "retract", 1.5},
+  g.arm_phases = {{"pick", "approach", 1.5},  {"pick", "descend", 1.0},  {"pick", "grip", 0.5},
+                  {"pick", "lift", 1.0},      {"pick", "weigh", 0.5},    {"pick", "retract", 1.5},
                   {"place", "approach", 1.5}, {"place", "descend", 1.0}, {"place", "release", 0.5},
                   {"place", "retract", 1.5}};
   if (YAML::Node n = doc["robot_model"]) {
@@ -215,9 +215,10 @@ void read_geometry(YamlReader& y, const YAML::Node& doc, const std::string& path
               y.error(a, std::string("'") + action + "' of 'arm_phases' must be a map from phase to seconds");
               continue;
             }
-            const auto& known = std::string(action) == "pick"
-                                    ? std::vector<std::string>{"approach", "descend", "grip", "lift", "weigh", "retract"}
-                                    : std::vector<std::string>{"approach", "descend", "release", "retract"};
+            const auto& known =
+                std::string(action) == "pick"
+                    ? std::vector<std::string>{"approach", "descend", "grip", "lift", "weigh", "retract"}
+                    : std::vector<std::string>{"approach", "descend", "release", "retract"};
             for (const auto& kv : a) {
               std::string phase = kv.first.as<std::string>();
               if (std::find(known.begin(), known.end(), phase) == known.end()) {

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cmath>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -142,7 +142,11 @@ class Executor {
  public:
   Executor(knowledge::Store& store, const Scenario& scenario, const ExecuteOptions& options,
            reasoner::Diagnostics& diag)
-      : store_(store), engine_(store.engine()), scenario_(scenario), options_(options), diag_(diag),
+      : store_(store),
+        engine_(store.engine()),
+        scenario_(scenario),
+        options_(options),
+        diag_(diag),
         rng_(scenario.seed) {}
 
   bool set_up();
@@ -162,8 +166,8 @@ class Executor {
   void reinitialize();
   void sleep_resting_products();
   SimTK::Transform pose_ground_tcp(std::size_t robot, const State& state) const;
-  std::optional<std::vector<double>> solve_arm(std::size_t robot, const Transform& target, const std::vector<double>& seed,
-                                               double* error_m = nullptr);
+  std::optional<std::vector<double>> solve_arm(std::size_t robot, const Transform& target,
+                                               const std::vector<double>& seed, double* error_m = nullptr);
   std::vector<double> arm_q(std::size_t robot) const;
   void start_joint_moves(std::size_t robot, const std::vector<double>& q, double finger_q, double duration_s);
   Transform slot_pose(const knowledge::Table& table, int slot);
@@ -587,10 +591,10 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     tell("robot_left_start", {dl_symbol(rname)}, true, changes);
     evaluate(changes);
     const auto& g = world.geometry;
-    double duration = controllers_->targets(robot).base.move(
-        now, control::PlanarPose{from->x_m, from->y_m, from->yaw_rad},
-        control::PlanarPose{to->x_m, to->y_m, to->yaw_rad}, g.base_speed_mps, g.base_acceleration_mps2,
-        g.base_turn_rate_radps);
+    double duration =
+        controllers_->targets(robot).base.move(now, control::PlanarPose{from->x_m, from->y_m, from->yaw_rad},
+                                               control::PlanarPose{to->x_m, to->y_m, to->yaw_rad}, g.base_speed_mps,
+                                               g.base_acceleration_mps2, g.base_turn_rate_radps);
     a.phases.push_back(Phase{"drive", now + duration, {}, -1});
     a.busy = true;
     reinitialize();
@@ -600,7 +604,8 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     const std::string& p = step.args[1];
     const std::string& t = step.args[2];
     if (!holds("now_robot_at(" + dl_symbol(rname) + ", " + dl_symbol(step.args[3]) + ")") ||
-        !holds("now_on(" + dl_symbol(p) + ", " + dl_symbol(t) + ", _)") || holds("now_held(" + dl_symbol(rname) + ", _)"))
+        !holds("now_on(" + dl_symbol(p) + ", " + dl_symbol(t) + ", _)") ||
+        holds("now_held(" + dl_symbol(rname) + ", _)"))
       return false;
     a.product = p;
     a.table = t;
@@ -847,9 +852,9 @@ void Executor::finish(std::size_t robot, const std::string& outcome) {
   a.busy = false;
   if (a.slot >= 0) reserved_.erase({a.table, a.slot});
   double executed = a.record.end_s - a.record.start_s;
-  std::string line = fmt::format("{} {} planned {:.3f}+{:.3f} executed {:.3f}+{:.3f}: {}", a.record.robot,
-                                 a.record.text, a.record.planned_start_s, a.record.planned_duration_s,
-                                 a.record.start_s, executed, outcome);
+  std::string line =
+      fmt::format("{} {} planned {:.3f}+{:.3f} executed {:.3f}+{:.3f}: {}", a.record.robot, a.record.text,
+                  a.record.planned_start_s, a.record.planned_duration_s, a.record.start_s, executed, outcome);
   if (!a.record.changed_facts.empty()) {
     line += " |";
     for (const auto& c : a.record.changed_facts) line += " " + c;
@@ -859,8 +864,8 @@ void Executor::finish(std::size_t robot, const std::string& outcome) {
     options_.progress(fmt::format("[{:8.2f} s] {} {}: {} ({:.2f} s, planned {:.2f} s)", now, a.record.robot,
                                   a.record.text, outcome, executed, a.record.planned_duration_s));
   if (outcome == "ok" && executed > a.record.planned_duration_s * (1 + options_.overrun_fraction) + 0.5)
-    replan_needed(fmt::format("{} overran: {:.2f} s instead of {:.2f} s", a.record.text, executed,
-                              a.record.planned_duration_s));
+    replan_needed(
+        fmt::format("{} overran: {:.2f} s instead of {:.2f} s", a.record.text, executed, a.record.planned_duration_s));
   result_.actions.push_back(a.record);
   write_map(fmt::format("t = {:.2f} s: {} {}", now, a.record.text, outcome));
 }
@@ -907,8 +912,8 @@ void Executor::record_trajectory() {
   for (std::size_t r = 0; r < scene_->robots().size(); ++r) {
     const auto& robot = scene_->robots()[r];
     const SimTK::MobilizedBody& base = scene_->matter.getMobilizedBody(robot.model.joints[robot.base_joint].body);
-    row += fmt::format("\t{:.4f}\t{:.4f}\t{:.4f}", base.getOneQ(state, 1), base.getOneQ(state, 2),
-                       base.getOneQ(state, 0));
+    row +=
+        fmt::format("\t{:.4f}\t{:.4f}\t{:.4f}", base.getOneQ(state, 1), base.getOneQ(state, 2), base.getOneQ(state, 0));
     for (int j : robot.arm_joints)
       row += fmt::format("\t{:.4f}", model::joint_q(scene_->matter, state, robot.model.joints[j]));
     row += fmt::format("\t{:.4f}", model::joint_q(scene_->matter, state, robot.model.joints[robot.finger_left]));
@@ -963,8 +968,8 @@ std::optional<ExecutionResult> Executor::run(const planner::Plan& plan) {
     }
     if (!replan_reason_.empty() && all_idle) {
       if (result_.replans >= options_.max_replans) {
-        result_.stop_reason = "stopped after " + std::to_string(result_.replans) + " replans; the next was needed: " +
-                              replan_reason_;
+        result_.stop_reason =
+            "stopped after " + std::to_string(result_.replans) + " replans; the next was needed: " + replan_reason_;
         log(result_.stop_reason);
         break;
       }

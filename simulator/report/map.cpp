@@ -88,8 +88,8 @@ bool write_map_png(const std::string& path, const world::Scene& scene, const Sim
   for (const auto& t : world.tables)
     if (t.kind != "stock" && std::find(kinds.begin(), kinds.end(), t.kind) == kinds.end()) kinds.push_back(t.kind);
   int x = 8;
-  cv::putText(img, "product goes to:", cv::Point(x, height - 10), cv::FONT_HERSHEY_SIMPLEX, 0.4,
-              cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
+  cv::putText(img, "product goes to:", cv::Point(x, height - 10), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(60, 60, 60),
+              1, cv::LINE_AA);
   x += 120;
   for (const auto& kind : kinds) {
     cv::rectangle(img, cv::Rect(x, height - 20, 10, 10), kind_colour(kind), -1);

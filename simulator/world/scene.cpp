@@ -55,7 +55,8 @@ class ProductContact : public SimTK::Force::Custom::Implementation {
         Vec3 slide(v_G[0], v_G[1], 0);
         double speed = slide.norm();
         Vec3 friction(0);
-        if (speed > 1e-12) friction = -o.friction * normal * std::min(1.0, speed / o.stiction_speed_mps) * slide / speed;
+        if (speed > 1e-12)
+          friction = -o.friction * normal * std::min(1.0, speed / o.stiction_speed_mps) * slide / speed;
         b.applyForceToBodyPoint(state, corner_B, Vec3(friction[0], friction[1], normal), body_forces);
       }
     }
@@ -91,8 +92,7 @@ std::unique_ptr<Scene> Scene::build(const knowledge::World& world, const std::ve
   SimTK::Force::Custom(s.forces, new ProductContact(s));
 
   // Robots, each from its URDF file, standing at its start waypoint.
-  std::string robot_file =
-      world.geometry.robot_file.empty() ? model::default_robot_file() : world.geometry.robot_file;
+  std::string robot_file = world.geometry.robot_file.empty() ? model::default_robot_file() : world.geometry.robot_file;
   s.robots_.reserve(world.robots.size());
   for (const auto& r : world.robots) {
     model::UrdfOptions uo;
@@ -114,7 +114,8 @@ std::unique_ptr<Scene> Scene::build(const knowledge::World& world, const std::ve
     robot.head_pan = need_joint("head_pan_joint");
     robot.head_tilt = need_joint("head_tilt_joint");
     robot.tcp = m.link("gripper_tcp");
-    if (!robot.tcp) diag.error(file_location(robot_file), "the robot has no link 'gripper_tcp' (its tool centre point)");
+    if (!robot.tcp)
+      diag.error(file_location(robot_file), "the robot has no link 'gripper_tcp' (its tool centre point)");
     if (robot.base_joint >= 0 && m.joints[robot.base_joint].type != model::Joint::Type::Planar)
       diag.error(file_location(robot_file), "joint 'base_joint' must be planar (the holonomic base)");
     if (diag.has_errors()) return nullptr;
@@ -128,8 +129,8 @@ std::unique_ptr<Scene> Scene::build(const knowledge::World& world, const std::ve
   const double size = world.geometry.product_size_m;
   for (const auto& p : products) {
     if (!(p.mass_kg > 0)) {
-      diag.error({}, fmt::format("product '{}' has mass {} kg: a simulated product needs a positive mass", p.tag,
-                                 p.mass_kg));
+      diag.error(
+          {}, fmt::format("product '{}' has mass {} kg: a simulated product needs a positive mass", p.tag, p.mass_kg));
       return nullptr;
     }
     SimTK::Body::Rigid body(SimTK::MassProperties(p.mass_kg, Vec3(0), SimTK::UnitInertia::brick(Vec3(size / 2))));

@@ -38,7 +38,7 @@ struct SceneRobot {
   std::vector<int> arm_joints;  // shoulder to wrist
   int finger_left = -1, finger_right = -1, head_pan = -1, head_tilt = -1;
   const model::Link* tcp = nullptr;  // tool centre point between the fingertips, +z out of the gripper
-  SimTK::Vec3 pose_start{0};     // (x, y, yaw) of its start waypoint
+  SimTK::Vec3 pose_start{0};         // (x, y, yaw) of its start waypoint
 };
 
 struct SceneProduct {
@@ -53,8 +53,8 @@ struct SceneProduct {
 struct SceneOptions {
   double contact_frequency_radps = 300;
   double contact_damping_ratio = 0.7;
-  double friction = 0.8;              // Coulomb coefficient
-  double stiction_speed_mps = 0.02;   // below it friction grows linearly with the sliding speed
+  double friction = 0.8;             // Coulomb coefficient
+  double stiction_speed_mps = 0.02;  // below it friction grows linearly with the sliding speed
   double table_thickness_m = 0.04;
 };
 

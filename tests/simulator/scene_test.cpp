@@ -80,10 +80,9 @@ TEST(Scene, BaseEndsWithinACentimetreAndADegreeOfItsWaypoint) {
   Sim sim(world, {});
   const auto* to = world.waypoint("wp_table_3");
   const auto& g = world.geometry;
-  double duration = sim.controllers->targets(0).base.move(0, control::PlanarPose{0, 0, 0},
-                                                          control::PlanarPose{to->x_m, to->y_m, to->yaw_rad},
-                                                          g.base_speed_mps, g.base_acceleration_mps2,
-                                                          g.base_turn_rate_radps);
+  double duration = sim.controllers->targets(0).base.move(
+      0, control::PlanarPose{0, 0, 0}, control::PlanarPose{to->x_m, to->y_m, to->yaw_rad}, g.base_speed_mps,
+      g.base_acceleration_mps2, g.base_turn_rate_radps);
   // The rules' travel time for the same move (rules/motion.dl): 1.80 m at 0.5 m/s, 0.5 m/s^2.
   EXPECT_NEAR(duration, std::hypot(to->x_m, to->y_m) / 0.5 + 1.0, 1e-9);
   sim.run_to(duration + 0.1);
@@ -106,8 +105,8 @@ TEST(Scene, ArmBringsTheGripperWithinTwoMillimetresOfItsTarget) {
   auto& targets = sim.controllers->targets(0);
   for (std::size_t i = 0; i < robot.arm_joints.size(); ++i) {
     int j = robot.arm_joints[i];
-    targets.joints[j] = control::JointMove{model::joint_q(sim.scene->matter, sim.state(), robot.model.joints[j]),
-                                           ik.q[i], 0, 1.5};
+    targets.joints[j] =
+        control::JointMove{model::joint_q(sim.scene->matter, sim.state(), robot.model.joints[j]), ik.q[i], 0, 1.5};
   }
   sim.integrator->reinitialize(SimTK::Stage::Instance, false);
   sim.run_to(2.0);
