@@ -3,9 +3,12 @@
 find_package(Simbody REQUIRED)
 find_package(urdfdom REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(yaml-cpp REQUIRED)
 find_package(fmt REQUIRED)
+find_package(apriltag REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
 # Debian's Simbody was built without NDEBUG and StateImpl.h has NDEBUG-only members: every file
 # that includes Simbody must see the same class layout, so this target takes NDEBUG away.
@@ -26,3 +29,6 @@ target_link_libraries(restock_simulator
   PUBLIC restock_reasoner restock_knowledge restock_planner restock_simbody
   PRIVATE urdfdom::urdfdom_model Eigen3::Eigen ${OpenCV_LIBS} yaml-cpp fmt::fmt restock_warnings)
 target_compile_definitions(restock_simulator PRIVATE RESTOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# perception/: the camera renders with OSMesa (GL entry points from libOSMesa, no libGL) and its
+# header hands out cv::Mat images; tags are detected by apriltag.
+target_link_libraries(restock_simulator PUBLIC ${OpenCV_LIBS} PRIVATE apriltag::apriltag apriltag::apriltag-utils PkgConfig::OSMESA)
