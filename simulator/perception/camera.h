@@ -79,7 +79,8 @@ struct RenderOptions {
   /// rasterising cost. Fixed when the renderer is created.
   int supersample = 1;
   /// Gaussian blur (standard deviation in pixels, 0: none) then additive Gaussian noise
-  /// (standard deviation in grey levels of 255, 0: none), from a generator seeded with `seed`.
+  /// (standard deviation in grey levels of 255, 0: none), from a generator seeded with `seed`
+  /// when the renderer is created (each frame draws fresh noise; two renderers, the same frames).
   double blur_sigma_px = 0, noise_sigma = 0;
   std::uint64_t seed = 1;
   /// Cube faces carry their tags (tag_map.h); the product list's names map to ids by `tags`.
