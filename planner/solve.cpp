@@ -23,6 +23,7 @@ std::optional<Solution> solve(const pddl::Domain& domain, const pddl::Problem& p
   auto result = search(*task, search_options);
   s.outcome = result.outcome;
   s.search = result.stats;
+  s.makespan_bound = result.makespan_bound;
   if (result.outcome == SearchOutcome::Solved) {
     s.plan = std::move(result.plan);
     s.makespan = result.makespan;

@@ -19,11 +19,15 @@ struct Solution {
   SearchOutcome outcome = SearchOutcome::Unsolvable;
   Plan plan;
   double makespan = 0;
+  // A lower bound on every plan's makespan (0 when none is known): the plan is within
+  // gap_percent() of the best possible.
+  double makespan_bound = 0;
   SearchStats search;
   GroundingStats grounding;
   std::size_t atoms = 0, fluents = 0;
   ValidationReport validation;                                         // of the plan, when one was found
   std::vector<std::pair<std::string, std::string>> unreachable_goals;  // goal atom, why
+  double gap_percent() const { return makespan_bound > 0 ? 100.0 * (makespan / makespan_bound - 1.0) : -1.0; }
   bool valid() const { return outcome == SearchOutcome::Solved && validation.valid; }
 };
 

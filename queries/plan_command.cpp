@@ -147,6 +147,9 @@ int run_plan(const PlanOptions& o) {
   if (!o.quiet)
     std::cerr << fmt::format("restock plan: makespan {:.3f}, {} actions, valid\n", solution->makespan,
                              solution->plan.steps.size());
+  if (!o.quiet && solution->makespan_bound > 0)
+    std::cerr << fmt::format("restock plan: makespan bound {:.3f}, gap {:.1f}%\n", solution->makespan_bound,
+                             solution->gap_percent());
   return kOk;
 }
 

@@ -110,6 +110,7 @@ RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilo
   for (std::size_t a = 0; a < n; ++a) {
     double lo = shortest_duration(task.actions[a], nullptr);
     static_duration_[a] = std::isnan(lo) ? lo : std::max(lo, epsilon);
+    if (std::isnan(lo)) durations_static_ = false;
   }
   duration_ = static_duration_;
   for (auto& d : duration_)
@@ -355,7 +356,20 @@ void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::ve
   for (std::size_t f = 0; f < atoms_; ++f)
     if (atoms[f]) now_facts.push_back(static_cast<std::uint32_t>(f));
   for (const auto& r : open) now_facts.push_back(static_cast<std::uint32_t>(atoms_ + r.action));
-  for (auto f : now_facts) time_[f] = 0;
+  // A fact of the state that steps fixed before (release_) wrote late is there only from then on.
+  std::size_t kept = 0;
+  for (auto f : now_facts) {
+    double r = f < release_.size() ? release_[f] - now : 0.0;
+    if (r > 0) {
+      time_[f] = r;
+      achiever_[f] = -1;
+      push(r, f);
+    } else {
+      time_[f] = 0;
+      now_facts[kept++] = f;
+    }
+  }
+  now_facts.resize(kept);
   // Deadlines: the first deleting timed literal of a fact of the state that nothing adds again
   // (no action, no later timed literal).
   deadline_.assign(facts_, inf);
@@ -430,6 +444,7 @@ int RelaxedPlanHeuristic::evaluate(const std::vector<bool>& atoms, const std::ve
     goals.push_back(f);
   }
   estimate_ = best_time;
+  goal_time_ = best_time;
   // Extract a relaxed plan backwards, latest facts first. A fact takes its earliest achiever, except
   // that the work already given to an action's locks (facts its start deletes and its end adds
   // back, like an agent being free) delays it: with several agents, the plan spreads the work over

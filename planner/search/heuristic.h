@@ -41,10 +41,18 @@ class RelaxedPlanHeuristic {
   /// The time the last evaluated state still needs, from now: the later of the relaxation's
   /// earliest goal time and the busiest lock's work in the relaxed plan.
   double remaining_time() const { return estimate_; }
+  /// The earliest time, from now, at which the relaxation reaches the goal (and every running
+  /// action's end) in the last temporal evaluation: a lower bound on what any plan from the state
+  /// takes, when every duration is known without the state (durations_static()).
+  double goal_time() const { return goal_time_; }
+  bool durations_static() const { return durations_static_; }
   /// Temporal (the default): facts by earliest time, work spread over locks. Otherwise layers as
   /// in FF's planning graph (each snap one step, durations ignored), earliest achievers only.
   void set_temporal(bool on) { temporal_ = on; }
   bool temporal() const { return temporal_; }
+  /// Per atom: the time (absolute, as `now`) from which a fact of the state is there, when steps
+  /// fixed before the search wrote it late (empty: every fact of the state is there now).
+  void set_release(std::vector<double> release) { release_ = std::move(release); }
   /// Whether some action holds a lock (then remaining_time() sees agents' work).
   bool has_locks() const { return has_locks_; }
 
@@ -107,8 +115,11 @@ class RelaxedPlanHeuristic {
   std::vector<double> load_;                               // per lock: work given to it in the relaxed plan
   std::vector<bool> loaded_;                               // per action: its work is counted
   std::vector<bool> marked_, used_;
+  std::vector<double> release_;
   double now_ = 0;
   double estimate_ = 0;
+  double goal_time_ = 0;
+  bool durations_static_ = true;
   bool has_locks_ = false;
   bool temporal_ = true;
 };

@@ -21,6 +21,11 @@ namespace {
 
 std::atomic<bool> g_stop_requested{false};
 
+// The goal agenda is tried when the goal has at least this many independent parts.
+constexpr std::size_t kAgendaMinParts = 16;
+// After the agenda's plan, improvement from scratch on tasks of at most this many ground actions.
+constexpr std::size_t kImproveAfterAgendaMaxActions = 5000;
+
 // A search's big stores: freed when the search returns, unless the process ends right after it
 // (SearchOptions::free_memory) or is being stopped (request_stop(): a CPU limit leaves it two
 // seconds): freeing millions of nodes takes long.
@@ -67,6 +72,7 @@ struct StepRecord {
   std::int32_t start_index;                             // End: the index of its start
   double duration = 0;                                  // Start and End: the action's (shortest) duration
   double max_duration = 0;                              // End: the longest it may stretch to
+  double floor = 0;                                     // the earliest time steps planned before allow
   const Snap* snap = nullptr;                           // nullptr for Til
   std::vector<std::pair<std::uint32_t, double>> preds;  // (earlier step, minimum gap)
   std::shared_ptr<const StepRecord> prev;
@@ -91,8 +97,9 @@ struct Node {
   std::uint32_t steps = 0;
   ObjectSymmetry::Touched touched;  // interchangeable objects its partial plan mentions
   double makespan = 0;
-  double now = 0;       // the time of its latest step
-  double estimate = 0;  // when the plan through it might end: now + the heuristic's remaining time
+  double now = 0;        // the time of its latest step
+  double estimate = 0;   // when the plan through it might end: now + the heuristic's remaining time
+  double last_time = 0;  // when its newest step happens
   int h = 0;
   std::uint64_t hash = 0;
 };
@@ -114,14 +121,23 @@ std::uint64_t mix(std::uint64_t h, std::uint64_t v) {
   return h;
 }
 
+// Steps planned before a search, fixed in time (the goal agenda's earlier parts): per atom and
+// fluent, the latest time such a step read and wrote it (-inf: none). A new step that interferes
+// comes epsilon after them.
+struct Frozen {
+  std::vector<double> atom_read, atom_write, fluent_read, fluent_write;
+};
+
 class Searcher {
  public:
-  Searcher(const GroundTask& task, const SearchOptions& options)
+  Searcher(const GroundTask& task, const SearchOptions& options, const Frozen* frozen = nullptr)
       : task_(task),
         options_(options),
         start_time_(cpu_seconds()),
         heuristic_(task, options.epsilon),
-        symmetry_(options.symmetry ? ObjectSymmetry(task) : ObjectSymmetry()) {
+        symmetry_(options.symmetry ? ObjectSymmetry(task) : ObjectSymmetry()),
+        frozen_(frozen) {
+    if (frozen_) heuristic_.set_release(frozen_->atom_write);
     for (const auto& til : task.tils) {
       Snap s;
       s.writes = {til.atom};
@@ -143,6 +159,21 @@ class Searcher {
   }
 
   SearchResult run();
+  /// The first plan (hill-climbing, then best-first), without improvement.
+  std::optional<Node> first_plan();
+  /// The steps of a node's partial plan, in order.
+  std::vector<const StepRecord*> steps_of(const Node& n) const {
+    std::vector<const StepRecord*> steps(n.steps);
+    for (const StepRecord* r = n.last.get(); r; r = r->prev.get()) steps[r->index] = r;
+    return steps;
+  }
+  Plan extract(const Node& n) const;
+  const SearchStats& stats() const { return stats_; }
+  /// Plans shorter than `makespan`, while time and `patience` per round allow: the best found.
+  std::optional<Node> improve(double makespan, double patience);
+  /// Improvement stops when a plan is this short (a lower bound on every plan's makespan).
+  void stop_improving_at(double bound) { closed_at_ = bound; }
+  bool timed_out() const { return timed_out_; }
 
  private:
   struct SnapRef {
@@ -174,7 +205,6 @@ class Searcher {
   bool is_goal(const Node& n) const;
   int evaluate(Node& n, std::vector<std::uint32_t>* helpful);
   void hash(Node& n) const;
-  Plan extract(const Node& n) const;
   void progress(const char* phase, int h);
 
   bool better_step(const Node& a, const Node& b) const;
@@ -194,6 +224,8 @@ class Searcher {
   bool patience_over_ = false;  // an improvement round ran out of its own time
   double patience_deadline_ = std::numeric_limits<double>::infinity();
   double last_progress_ = 0;
+  const Frozen* frozen_ = nullptr;
+  double closed_at_ = 0;
 };
 
 void Searcher::hash(Node& n) const {
@@ -275,6 +307,14 @@ bool Searcher::schedule(Node& node, std::shared_ptr<StepRecord> rec, double fixe
   // What each step reads and writes (timed literals have footprints of their own).
   const Snap& mine = *rec->snap;
   double t = 0;
+  if (frozen_) {
+    for (auto a : mine.reads) t = std::max(t, frozen_->atom_write[a] + eps);
+    for (auto a : mine.writes) t = std::max(t, std::max(frozen_->atom_read[a], frozen_->atom_write[a]) + eps);
+    for (auto f : mine.fluent_reads) t = std::max(t, frozen_->fluent_write[f] + eps);
+    for (auto f : mine.fluent_writes)
+      t = std::max(t, std::max(frozen_->fluent_read[f], frozen_->fluent_write[f]) + eps);
+    rec->floor = t;
+  }
   for (const StepRecord* r = node.last.get(); r; r = r->prev.get()) {
     const Snap& theirs = *r->snap;
     bool interferes = intersects(mine.reads, theirs.writes) || intersects(mine.writes, theirs.reads) ||
@@ -301,6 +341,7 @@ bool Searcher::schedule(Node& node, std::shared_ptr<StepRecord> rec, double fixe
   node.last = rec;
   node.steps = rec->index + 1;
   node.now = std::max(node.now, t);
+  node.last_time = t;
   if (rec->kind != StepRecord::Kind::End || t <= start_time + rec->max_duration + 1e-9) return true;
 
   // The end is later than its start allows: move the start (and what follows it) later until the
@@ -309,7 +350,10 @@ bool Searcher::schedule(Node& node, std::shared_ptr<StepRecord> rec, double fixe
   std::vector<const StepRecord*> steps(node.steps);
   for (const StepRecord* r = node.last.get(); r; r = r->prev.get()) steps[r->index] = r;
   std::vector<double> times(steps.size()), lower(steps.size(), 0.0);
-  for (std::size_t i = 0; i < steps.size(); ++i) times[i] = steps[i]->time;
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    times[i] = steps[i]->time;
+    lower[i] = steps[i]->floor;
+  }
   bool settled = false;
   for (int round = 0; round < static_cast<int>(2 * steps.size() + 4) && !settled; ++round) {
     settled = true;
@@ -491,8 +535,7 @@ int Searcher::evaluate(Node& n, std::vector<std::uint32_t>* helpful) {
 }
 
 Plan Searcher::extract(const Node& n) const {
-  std::vector<const StepRecord*> steps(n.steps);
-  for (const StepRecord* r = n.last.get(); r; r = r->prev.get()) steps[r->index] = r;
+  std::vector<const StepRecord*> steps = steps_of(n);
   // Durations as scheduled: an end may have stretched its action within its bounds.
   std::vector<double> actual(steps.size(), 0.0);
   for (const StepRecord* r : steps)
@@ -533,6 +576,9 @@ struct NodeEq {
 // end (its remaining time sees how work spreads over agents); then the earliest makespan.
 bool Searcher::better_step(const Node& a, const Node& b) const {
   if (a.h != b.h) return a.h < b.h;
+  // After fixed earlier steps (the goal agenda), the step that can happen first: an agent that is
+  // free earlier takes the work, as list scheduling does.
+  if (frozen_ && a.last_time != b.last_time) return a.last_time < b.last_time;
   if (heuristic_.temporal() && a.estimate != b.estimate) return a.estimate < b.estimate;
   return a.makespan < b.makespan;
 }
@@ -666,8 +712,7 @@ std::optional<Node> Searcher::best_first(double weight, double bound, bool greed
   return std::nullopt;
 }
 
-SearchResult Searcher::run() {
-  SearchResult result;
+std::optional<Node> Searcher::first_plan() {
   // The first plan: with agents (locks), hill-climbing on the temporal relaxation first, which
   // spreads work over them; then (or without agents) on FF's layered graph, which measured better
   // on the IPC domains; greedy best-first search on it if hill-climbing fails.
@@ -683,6 +728,40 @@ SearchResult Searcher::run() {
   heuristic_.set_temporal(false);
   if (!found && !timed_out_) found = hill_climb();
   if (!found && !timed_out_) found = best_first(1.0, std::numeric_limits<double>::infinity(), true);
+  return found;
+}
+
+std::optional<Node> Searcher::improve(double makespan, double patience) {
+  // Improve makespan: weighted A* with decreasing weights, pruning what cannot beat the best.
+  // When a round finds nothing better within its patience, the next weight is tried, and after the
+  // last one the search ends; it ends at once when the plan reaches the lower bound (no plan is
+  // shorter). (The heuristic stays on the layered graph: the makespan term steers this search, and
+  // the plan length in layers weighed against it measured better than the temporal relaxation.)
+  std::optional<Node> best;
+  for (double w : {3.0, 1.5, 1.0}) {
+    if (timed_out_) break;
+    while (!timed_out_ && makespan > closed_at_ + options_.epsilon / 2) {
+      patience_over_ = false;
+      patience_deadline_ = elapsed() + patience;
+      auto better = best_first(w, makespan, false);
+      if (!better) break;
+      best = std::move(better);
+      makespan = best->makespan;
+      ++stats_.plans_found;
+      if (options_.progress) {
+        char buf[120];
+        std::snprintf(buf, sizeof buf, "better plan: makespan %.3f after %.2f s (weight %.1f)", makespan, elapsed(), w);
+        options_.progress(buf);
+      }
+    }
+  }
+  patience_over_ = false;
+  return best;
+}
+
+SearchResult Searcher::run() {
+  SearchResult result;
+  std::optional<Node> found = first_plan();
   if (!found) {
     result.outcome = timed_out_ ? SearchOutcome::TimedOut : SearchOutcome::Unsolvable;
     result.exhausted = !timed_out_;
@@ -699,29 +778,9 @@ SearchResult Searcher::run() {
     options_.progress(buf);
   }
   if (options_.anytime) {
-    // Improve makespan: weighted A* with decreasing weights, pruning what cannot beat the best.
-    // Each round may take sixteen times what the first plan took (at least half a second): when it finds
-    // nothing better in that time, the next weight is tried, and after the last one the search ends.
-    // (The heuristic stays on the layered graph: the makespan term steers this search, and the
-    // plan length in layers weighed against it measured better than the temporal relaxation.)
-    double patience = std::max(options_.patience_s, 16 * stats_.first_plan_s);
-    for (double w : {3.0, 1.5, 1.0}) {
-      if (timed_out_) break;
-      while (!timed_out_) {
-        patience_over_ = false;
-        patience_deadline_ = elapsed() + patience;
-        auto better = best_first(w, best.makespan, false);
-        if (!better) break;
-        best = *better;
-        ++stats_.plans_found;
-        if (options_.progress) {
-          char buf[120];
-          std::snprintf(buf, sizeof buf, "better plan: makespan %.3f after %.2f s (weight %.1f)", best.makespan,
-                        elapsed(), w);
-          options_.progress(buf);
-        }
-      }
-    }
+    // Each round may take sixteen times what the first plan took (at least half a second).
+    auto better = improve(best.makespan, std::max(options_.patience_s, 16 * stats_.first_plan_s));
+    if (better) best = std::move(*better);
   }
   timed_out_ = false;
   result.outcome = SearchOutcome::Solved;
@@ -732,13 +791,442 @@ SearchResult Searcher::run() {
   return result;
 }
 
+// ---------------------------------------------------------------------------------------------
+// Goal agenda: a goal that is a conjunction of many independent parts is planned a few parts at a
+// time. Parts are joined by the objects only they mention (a product in one goal atom), and each
+// object such parts mention is private to its part; objects in many goal atoms (a table that
+// receives hundreds of products) or in none (robots, waypoints) are shared. Each round plans for
+// the next parts on the task projected onto them: the actions that mention only shared objects and
+// the private objects of these parts (so the parts done before, and those still to come, stay as
+// they are), with only the atoms and fluents those actions touch. The rounds' steps are fixed
+// once found, and a later step that interferes with them comes epsilon after them; steps that do
+// not interfere (another robot's) may run alongside them, so the schedule stays concurrent.
+// Each round's search costs what its projection costs, not what the whole task does.
+
+class Agenda {
+ public:
+  Agenda(const GroundTask& task, const SearchOptions& options, double start)
+      : task_(task), options_(options), start_(start) {}
+
+  /// The goal's parts, when the goal is a conjunction of literals with enough independent parts.
+  bool prepare(std::size_t min_parts);
+  /// Plans part after part; nullopt when a round fails (no plan for the projection, or the time).
+  std::optional<SearchResult> run();
+  std::size_t parts() const { return part_goals_.size(); }
+  const SearchStats& stats() const { return stats_; }
+  bool timed_out() const { return timed_out_; }
+
+ private:
+  std::vector<std::string> objects_of(const std::string& name) const {  // "(p a b)" -> {a, b}
+    std::vector<std::string> out;
+    std::size_t i = name.find(' ');
+    while (i != std::string::npos && i + 1 < name.size()) {
+      std::size_t j = name.find_first_of(" )", i + 1);
+      if (j == std::string::npos) j = name.size();
+      if (j > i + 1) out.push_back(name.substr(i + 1, j - i - 1));
+      i = name[j < name.size() ? j : name.size() - 1] == ' ' ? j : std::string::npos;
+    }
+    return out;
+  }
+  double elapsed() const { return cpu_seconds() - start_; }
+
+  const GroundTask& task_;
+  SearchOptions options_;
+  double start_;
+  std::vector<std::vector<const Formula*>> part_goals_;   // goal literals per part
+  std::vector<std::vector<std::uint32_t>> part_actions_;  // actions whose private objects are all of this part
+  std::vector<std::uint32_t> shared_actions_;             // actions that mention shared objects only
+  std::vector<std::uint32_t> action_last_part_;           // per action: its parts span up to this one
+  SearchStats stats_;
+  bool timed_out_ = false;
+};
+
+bool Agenda::prepare(std::size_t min_parts) {
+  if (!task_.axioms.empty() || !task_.tils.empty()) return false;
+  std::vector<const Formula*> literals;
+  if (task_.goal.kind == Formula::Kind::And) {
+    for (const auto& c : task_.goal.children) literals.push_back(&c);
+  } else {
+    literals.push_back(&task_.goal);
+  }
+  if (literals.size() < min_parts) return false;
+  for (const Formula* l : literals)
+    if (l->kind != Formula::Kind::Atom && l->kind != Formula::Kind::NotAtom) return false;
+  // Objects by how many goal literals mention them.
+  std::unordered_map<std::string, std::uint32_t> object_id;
+  std::vector<std::uint32_t> goal_count;
+  auto id_of = [&](const std::string& o) {
+    auto [it, inserted] = object_id.emplace(o, static_cast<std::uint32_t>(goal_count.size()));
+    if (inserted) goal_count.push_back(0);
+    return it->second;
+  };
+  std::vector<std::vector<std::uint32_t>> literal_objects(literals.size());
+  for (std::size_t i = 0; i < literals.size(); ++i) {
+    for (const auto& o : objects_of(task_.atom_names[literals[i]->atom])) literal_objects[i].push_back(id_of(o));
+    std::sort(literal_objects[i].begin(), literal_objects[i].end());
+    literal_objects[i].erase(std::unique(literal_objects[i].begin(), literal_objects[i].end()),
+                             literal_objects[i].end());
+    for (auto o : literal_objects[i]) ++goal_count[o];
+  }
+  // An object is private when at most two goal literals mention it; literals sharing a private
+  // object are one part.
+  const std::uint32_t kShared = 0xffffffffu;
+  std::vector<std::uint32_t> parent(literals.size());
+  for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = static_cast<std::uint32_t>(i);
+  std::function<std::uint32_t(std::uint32_t)> find = [&](std::uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  std::vector<std::uint32_t> first_literal(goal_count.size(), kShared);
+  for (std::size_t i = 0; i < literals.size(); ++i)
+    for (auto o : literal_objects[i]) {
+      if (goal_count[o] > 2) continue;
+      if (first_literal[o] == kShared)
+        first_literal[o] = static_cast<std::uint32_t>(i);
+      else
+        parent[find(static_cast<std::uint32_t>(i))] = find(first_literal[o]);
+    }
+  // Parts in the order of their first literal; a literal without private objects goes last.
+  std::vector<std::uint32_t> part_of_root(literals.size(), kShared), object_part(goal_count.size(), kShared);
+  std::vector<const Formula*> shared_goals;
+  for (std::size_t i = 0; i < literals.size(); ++i) {
+    bool has_private = false;
+    for (auto o : literal_objects[i]) has_private = has_private || goal_count[o] <= 2;
+    if (!has_private) {
+      shared_goals.push_back(literals[i]);
+      continue;
+    }
+    std::uint32_t root = find(static_cast<std::uint32_t>(i));
+    if (part_of_root[root] == kShared) {
+      part_of_root[root] = static_cast<std::uint32_t>(part_goals_.size());
+      part_goals_.emplace_back();
+    }
+    part_goals_[part_of_root[root]].push_back(literals[i]);
+    for (auto o : literal_objects[i])
+      if (goal_count[o] <= 2) object_part[o] = part_of_root[root];
+  }
+  if (part_goals_.size() < min_parts) return false;
+  for (auto* g : shared_goals) part_goals_.back().push_back(g);
+  // Each action by the parts whose private objects it mentions (arguments, atoms, fluents).
+  std::vector<std::vector<std::uint32_t>> atom_parts(task_.atom_names.size()), fluent_parts(task_.fluent_names.size());
+  auto parts_of_name = [&](const std::string& name, std::vector<std::uint32_t>& out) {
+    for (const auto& o : objects_of(name)) {
+      auto it = object_id.find(o);
+      if (it != object_id.end() && object_part[it->second] != kShared) out.push_back(object_part[it->second]);
+    }
+  };
+  for (std::size_t a = 0; a < task_.atom_names.size(); ++a) parts_of_name(task_.atom_names[a], atom_parts[a]);
+  for (std::size_t f = 0; f < task_.fluent_names.size(); ++f) parts_of_name(task_.fluent_names[f], fluent_parts[f]);
+  part_actions_.assign(part_goals_.size(), {});
+  action_last_part_.assign(task_.actions.size(), kShared);
+  std::vector<std::uint32_t> parts;
+  for (std::uint32_t a = 0; a < task_.actions.size(); ++a) {
+    const GroundAction& act = task_.actions[a];
+    parts.clear();
+    for (const auto& arg : act.args) {
+      auto it = object_id.find(arg);
+      if (it != object_id.end() && object_part[it->second] != kShared) parts.push_back(object_part[it->second]);
+    }
+    for (const Snap* s : {&act.start, &act.end}) {
+      for (auto x : s->reads) parts.insert(parts.end(), atom_parts[x].begin(), atom_parts[x].end());
+      for (auto x : s->writes) parts.insert(parts.end(), atom_parts[x].begin(), atom_parts[x].end());
+      for (auto x : s->fluent_reads) parts.insert(parts.end(), fluent_parts[x].begin(), fluent_parts[x].end());
+      for (auto x : s->fluent_writes) parts.insert(parts.end(), fluent_parts[x].begin(), fluent_parts[x].end());
+    }
+    for (auto x : act.invariant_atoms) parts.insert(parts.end(), atom_parts[x].begin(), atom_parts[x].end());
+    std::sort(parts.begin(), parts.end());
+    parts.erase(std::unique(parts.begin(), parts.end()), parts.end());
+    if (parts.empty()) {
+      shared_actions_.push_back(a);
+    } else {
+      // Usable in a round that plans all its parts: kept with its first part, checked by the last.
+      part_actions_[parts.front()].push_back(a);
+      action_last_part_[a] = parts.back();
+    }
+  }
+  return true;
+}
+
+// The task projected onto some of its actions: their atoms and fluents renumbered densely.
+struct Projection {
+  GroundTask task;
+  std::vector<AtomId> atom_full;  // projected -> full
+  std::vector<FluentId> fluent_full;
+};
+
+class Projector {
+ public:
+  explicit Projector(const GroundTask& full)
+      : full_(full), atom_map_(full.atom_names.size(), kNone), fluent_map_(full.fluent_names.size(), kNone) {}
+  ~Projector() { clear(); }
+
+  Projection project(const std::vector<std::uint32_t>& actions, const std::vector<const Formula*>& goals,
+                     const std::vector<bool>& atoms, const std::vector<double>& fluents) {
+    p_ = Projection();
+    for (auto a : actions) p_.task.actions.push_back(action(full_.actions[a]));
+    p_.task.goal.kind = Formula::Kind::And;
+    for (const Formula* g : goals) p_.task.goal.children.push_back(formula(*g));
+    for (auto a : p_.atom_full) {
+      p_.task.atom_names.push_back(full_.atom_names[a]);
+      p_.task.init.push_back(atoms[a]);
+    }
+    p_.task.derived.assign(p_.atom_full.size(), false);
+    for (auto f : p_.fluent_full) {
+      p_.task.fluent_names.push_back(full_.fluent_names[f]);
+      p_.task.init_fluents.push_back(fluents[f]);
+    }
+    clear();
+    return std::move(p_);
+  }
+
+ private:
+  static constexpr std::uint32_t kNone = 0xffffffffu;
+  void clear() {
+    for (auto a : p_.atom_full) atom_map_[a] = kNone;
+    for (auto f : p_.fluent_full) fluent_map_[f] = kNone;
+  }
+  AtomId atom(AtomId a) {
+    if (atom_map_[a] == kNone) {
+      atom_map_[a] = static_cast<AtomId>(p_.atom_full.size());
+      p_.atom_full.push_back(a);
+    }
+    return atom_map_[a];
+  }
+  FluentId fluent(FluentId f) {
+    if (fluent_map_[f] == kNone) {
+      fluent_map_[f] = static_cast<FluentId>(p_.fluent_full.size());
+      p_.fluent_full.push_back(f);
+    }
+    return fluent_map_[f];
+  }
+  std::vector<AtomId> atoms(const std::vector<AtomId>& v, bool sorted) {
+    std::vector<AtomId> out;
+    out.reserve(v.size());
+    for (auto a : v) out.push_back(atom(a));
+    if (sorted) std::sort(out.begin(), out.end());
+    return out;
+  }
+  NumTerm term(const NumTerm& t) {
+    NumTerm out = t;
+    if (t.kind == NumTerm::Kind::Fluent) out.fluent = fluent(t.fluent);
+    for (auto& o : out.operands) o = term(o);
+    return out;
+  }
+  Formula formula(const Formula& f) {
+    Formula out;
+    out.kind = f.kind;
+    out.op = f.op;
+    if (f.kind == Formula::Kind::Atom || f.kind == Formula::Kind::NotAtom) out.atom = atom(f.atom);
+    if (f.kind == Formula::Kind::Compare) {
+      out.lhs = term(f.lhs);
+      out.rhs = term(f.rhs);
+    }
+    for (const auto& c : f.children) out.children.push_back(formula(c));
+    return out;
+  }
+  Snap snap(const Snap& s) {
+    Snap out;
+    out.condition = formula(s.condition);
+    for (const auto& g : s.effects) {
+      EffectGroup e;
+      e.condition = formula(g.condition);
+      e.condition_at_start = g.condition_at_start;
+      e.add = atoms(g.add, false);
+      e.del = atoms(g.del, false);
+      for (const auto& ne : g.numeric) e.numeric.push_back({ne.kind, fluent(ne.fluent), term(ne.value)});
+      out.effects.push_back(std::move(e));
+    }
+    for (const auto& alt : s.relaxed_condition) out.relaxed_condition.push_back(atoms(alt, false));
+    out.reads = atoms(s.reads, true);
+    out.writes = atoms(s.writes, true);
+    for (auto f : s.fluent_reads) out.fluent_reads.push_back(fluent(f));
+    for (auto f : s.fluent_writes) out.fluent_writes.push_back(fluent(f));
+    std::sort(out.fluent_reads.begin(), out.fluent_reads.end());
+    std::sort(out.fluent_writes.begin(), out.fluent_writes.end());
+    return out;
+  }
+  GroundAction action(const GroundAction& a) {
+    GroundAction out;
+    out.name = a.name;
+    out.args = a.args;
+    out.durative = a.durative;
+    out.start = snap(a.start);
+    out.end = snap(a.end);
+    out.invariant = formula(a.invariant);
+    out.invariant_atoms = atoms(a.invariant_atoms, false);
+    for (const auto& [op, t] : a.duration) out.duration.emplace_back(op, term(t));
+    out.fixed_duration = a.fixed_duration;
+    return out;
+  }
+
+  const GroundTask& full_;
+  std::vector<std::uint32_t> atom_map_, fluent_map_;
+  Projection p_;
+};
+
+std::optional<SearchResult> Agenda::run() {
+  SearchResult result;
+  std::vector<bool> atoms = task_.init;
+  std::vector<double> fluents = task_.init_fluents;
+  const double ninf = -std::numeric_limits<double>::infinity();
+  std::vector<double> atom_read(atoms.size(), ninf), atom_write(atoms.size(), ninf);
+  std::vector<double> fluent_read(fluents.size(), ninf), fluent_write(fluents.size(), ninf);
+  Projector projector(task_);
+  // One part per round: measured on stores of 1,000 products with one to three robots, the
+  // fastest and (with release times and list scheduling) the shortest plans; more parts per round
+  // made each round's search slower and the plans no shorter.
+  const std::size_t per_round = 1;
+  double makespan = 0;
+  double last_progress = elapsed();
+  for (std::size_t lo = 0; lo < part_goals_.size(); lo += per_round) {
+    std::size_t hi = std::min(part_goals_.size(), lo + per_round);
+    std::vector<std::uint32_t> actions = shared_actions_;
+    std::vector<const Formula*> goals;
+    for (std::size_t p = lo; p < hi; ++p) {
+      for (auto a : part_actions_[p])
+        if (action_last_part_[a] < hi) actions.push_back(a);
+      goals.insert(goals.end(), part_goals_[p].begin(), part_goals_[p].end());
+    }
+    Projection proj = projector.project(actions, goals, atoms, fluents);
+    Frozen frozen;
+    for (auto a : proj.atom_full) {
+      frozen.atom_read.push_back(atom_read[a]);
+      frozen.atom_write.push_back(atom_write[a]);
+    }
+    for (auto f : proj.fluent_full) {
+      frozen.fluent_read.push_back(fluent_read[f]);
+      frozen.fluent_write.push_back(fluent_write[f]);
+    }
+    SearchOptions sub = options_;
+    sub.symmetry = false;  // the projection has few objects of a kind; the whole task's symmetries do not apply
+    sub.anytime = false;
+    sub.progress = nullptr;
+    sub.free_memory = true;
+    sub.time_limit_s = options_.time_limit_s - elapsed();
+    if (sub.time_limit_s <= 0) {
+      timed_out_ = true;
+      return std::nullopt;
+    }
+    Searcher searcher(proj.task, sub, &frozen);
+    auto found = searcher.first_plan();
+    const SearchStats& st = searcher.stats();
+    stats_.expanded += st.expanded;
+    stats_.evaluated += st.evaluated;
+    stats_.generated += st.generated;
+    if (!found) {
+      timed_out_ = searcher.timed_out();
+      return std::nullopt;
+    }
+    for (const StepRecord* r : searcher.steps_of(*found)) {
+      const Snap& s = *r->snap;
+      for (auto a : s.reads) atom_read[proj.atom_full[a]] = std::max(atom_read[proj.atom_full[a]], r->time);
+      for (auto a : s.writes) atom_write[proj.atom_full[a]] = std::max(atom_write[proj.atom_full[a]], r->time);
+      for (auto f : s.fluent_reads)
+        fluent_read[proj.fluent_full[f]] = std::max(fluent_read[proj.fluent_full[f]], r->time);
+      for (auto f : s.fluent_writes)
+        fluent_write[proj.fluent_full[f]] = std::max(fluent_write[proj.fluent_full[f]], r->time);
+    }
+    for (std::size_t a = 0; a < proj.atom_full.size(); ++a) atoms[proj.atom_full[a]] = found->atoms[a];
+    for (std::size_t f = 0; f < proj.fluent_full.size(); ++f) fluents[proj.fluent_full[f]] = found->fluents[f];
+    Plan part = searcher.extract(*found);
+    for (auto& step : part.steps) {
+      makespan = std::max(makespan, step.time + step.duration);
+      result.plan.steps.push_back(std::move(step));
+    }
+    if (options_.progress && elapsed() - last_progress >= 1.0) {
+      last_progress = elapsed();
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "goal agenda: %zu of %zu parts after %.1f s, makespan %.3f", hi,
+                    part_goals_.size(), elapsed(), makespan);
+      options_.progress(buf);
+    }
+  }
+  std::stable_sort(result.plan.steps.begin(), result.plan.steps.end(),
+                   [](const PlanStep& a, const PlanStep& b) { return a.time < b.time; });
+  result.outcome = SearchOutcome::Solved;
+  result.makespan = makespan;
+  result.stats = stats_;
+  return result;
+}
+
 }  // namespace
 
 void request_stop() { g_stop_requested.store(true); }
 
+double makespan_lower_bound(const GroundTask& task, double epsilon) {
+  RelaxedPlanHeuristic h(task, epsilon);
+  if (!h.durations_static() || !task.tils.empty()) return 0;
+  h.set_temporal(true);
+  std::vector<bool> atoms = task.init;
+  apply_axioms(task, atoms, task.init_fluents);
+  if (h.evaluate(atoms, task.init_fluents, {}, 0, 0, nullptr) == RelaxedPlanHeuristic::kDeadEnd) return 0;
+  // The relaxation puts the first step epsilon after the start; a plan may start at 0.
+  return std::max(0.0, h.goal_time() - epsilon);
+}
+
 SearchResult search(const GroundTask& task, const SearchOptions& options) {
-  Searcher s(task, options);
-  return s.run();
+  const double start = cpu_seconds();
+  double bound = makespan_lower_bound(task, options.epsilon);
+  // Many independent goals: part after part first (see Agenda); the whole task's search if that fails.
+  SearchStats agenda_stats;
+  if (options.agenda) {
+    Agenda agenda(task, options, start);
+    if (agenda.prepare(kAgendaMinParts)) {
+      auto r = agenda.run();
+      agenda_stats = agenda.stats();
+      if (r || agenda.timed_out()) {
+        SearchResult result = r ? std::move(*r) : SearchResult{};
+        if (!r) result.outcome = SearchOutcome::TimedOut;
+        result.stats.search_s = cpu_seconds() - start;
+        if (r) {
+          result.stats.first_plan_s = result.stats.search_s;
+          result.stats.plans_found = 1;
+          if (options.progress) {
+            char buf[120];
+            std::snprintf(buf, sizeof buf, "plan found: makespan %.3f after %.2f s", r->makespan,
+                          result.stats.first_plan_s);
+            options.progress(buf);
+          }
+        }
+        result.makespan_bound = std::min(bound, result.makespan > 0 ? result.makespan : bound);
+        // Improvement from scratch, when the task is small enough that it may beat the agenda's plan
+        // (on thousands of actions it finds nothing in its patience, and the symmetries' set-up
+        // alone takes long); a round gives up after twice what the agenda took.
+        double left = options.time_limit_s - (cpu_seconds() - start);
+        if (r && options.anytime && task.actions.size() <= kImproveAfterAgendaMaxActions && left > 0 &&
+            result.makespan > result.makespan_bound + options.epsilon / 2) {
+          SearchOptions rest = options;
+          rest.time_limit_s = left;
+          Searcher s(task, rest);
+          s.stop_improving_at(result.makespan_bound);
+          auto better = s.improve(result.makespan, std::max(options.patience_s, 2 * result.stats.first_plan_s));
+          if (better) {
+            result.plan = s.extract(*better);
+            result.makespan = better->makespan;
+          }
+          result.stats.plans_found += s.stats().plans_found;
+          result.stats.expanded += s.stats().expanded;
+          result.stats.evaluated += s.stats().evaluated;
+          result.stats.generated += s.stats().generated;
+          result.stats.search_s = cpu_seconds() - start;
+        }
+        return result;
+      }
+    }
+  }
+  SearchOptions rest = options;
+  const double offset = cpu_seconds() - start;
+  rest.time_limit_s = std::max(0.0, options.time_limit_s - offset);
+  Searcher s(task, rest);
+  s.stop_improving_at(bound);
+  SearchResult result = s.run();
+  if (result.outcome == SearchOutcome::Solved) result.stats.first_plan_s += offset;
+  result.stats.expanded += agenda_stats.expanded;
+  result.stats.evaluated += agenda_stats.evaluated;
+  result.stats.generated += agenda_stats.generated;
+  result.stats.search_s = cpu_seconds() - start;
+  result.makespan_bound = result.outcome == SearchOutcome::Solved ? std::min(bound, result.makespan) : bound;
+  return result;
 }
 
 }  // namespace restock::planner

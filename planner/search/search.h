@@ -20,6 +20,7 @@ struct SearchOptions {
   double time_limit_s = 10.0;  // seconds of CPU, including the improvement phase
   double epsilon = 0.001;
   bool anytime = true;      // keep improving makespan after the first plan
+  bool agenda = true;       // plan many independent goals part after part first
   bool symmetry = true;     // expand one of the successors that differ by interchangeable objects
   double patience_s = 0.5;  // an improvement round gives up after max(this, 16 x first-plan time)
   std::function<void(const std::string&)> progress;  // progress lines (stderr), may be empty
@@ -43,11 +44,17 @@ struct SearchResult {
   SearchOutcome outcome = SearchOutcome::Unsolvable;
   Plan plan;
   double makespan = 0;
+  // A lower bound on the makespan of every plan (0 when none is known); at most the makespan found.
+  double makespan_bound = 0;
   SearchStats stats;
   bool exhausted = false;  // the whole reachable space was searched (unsolvable is proven)
 };
 
 SearchResult search(const GroundTask& task, const SearchOptions& options);
+
+/// A lower bound on the makespan of any plan of the task: the earliest time the temporal
+/// relaxation reaches the goal from the initial state (0 when durations depend on the state).
+double makespan_lower_bound(const GroundTask& task, double epsilon);
 
 /// Asks the running search to stop as if its time were up: it returns the best plan it has. Safe to
 /// call from a signal handler (SIGXCPU, when a CPU limit is reached); after it, the search leaves

@@ -952,9 +952,14 @@ std::string two_robot_store(int products) {
 TEST(SearchRestock, AnytimeShortensTheFirstPlan) {
   Problem t = load(read_text(fixtures_dir() + "restock.pddl"), two_robot_store(16));
   ASSERT_TRUE(t.ok);
-  SearchResult first = search(t.task, first_plan());
+  // The whole task's search (the goal agenda finds the shortest plan at once, see below).
+  SearchOptions o = first_plan();
+  o.agenda = false;
+  SearchResult first = search(t.task, o);
   ASSERT_TRUE(ValidPlan(t, first));
-  SearchResult best = search(t.task, improving(5.0));
+  o = improving(5.0);
+  o.agenda = false;
+  SearchResult best = search(t.task, o);
   ASSERT_TRUE(ValidPlan(t, best));
   auto count = count_by_name(best.plan);
   EXPECT_EQ(count["pick"], 16);
@@ -963,6 +968,60 @@ TEST(SearchRestock, AnytimeShortensTheFirstPlan) {
   EXPECT_LT(best.makespan, first.makespan - 1) << format_plan(best.plan);
   // Sixteen chains of 30 over two robots: no plan is shorter than 8 x 30.
   EXPECT_GE(best.makespan, 240.0);
+}
+
+// Sixteen independent goals: the goal agenda plans one product at a time on the task projected
+// onto it, each robot taking the next product when it is free, and the schedule stays concurrent.
+TEST(SearchRestock, GoalAgendaPlansPartByPartAndSpreadsTheWork) {
+  Problem t = load(read_text(fixtures_dir() + "restock.pddl"), two_robot_store(16));
+  ASSERT_TRUE(t.ok);
+  SearchResult r = search(t.task, first_plan());
+  ASSERT_TRUE(ValidPlan(t, r));
+  auto count = count_by_name(r.plan);
+  EXPECT_EQ(count["pick"], 16);
+  EXPECT_EQ(count["place"], 16);
+  std::map<std::string, int> places;
+  for (const auto& s : r.plan.steps)
+    if (s.action == "place") ++places[s.args.at(0)];
+  EXPECT_EQ(places["robot1"], 8) << format_plan(r.plan);
+  EXPECT_EQ(places["robot2"], 8) << format_plan(r.plan);
+  // Sixteen chains of 30 over two robots: 8 x 30 and the epsilons between steps.
+  EXPECT_NEAR(r.makespan, 240.031, 1e-6) << format_plan(r.plan);
+  ExpectEpsilonSeparated(t.task, r.plan, 0.001);
+  // The bound: the relaxation's critical path (move, pick, place: the robot may be at both tables
+  // at once in the relaxation).
+  EXPECT_NEAR(r.makespan_bound, 20.002, 1e-6);
+  EXPECT_LE(r.makespan_bound, r.makespan);
+}
+
+// The agenda gives way to the whole task's search when a part cannot be planned on its own: here
+// the second part's product must first be taken off the table the first part fills.
+TEST(SearchRestock, GoalAgendaFallsBackWhenAPartNeedsAnother) {
+  std::string domain = read_text(domains_dir() + "restock.pddl");
+  std::string objects, init, goal;
+  for (int i = 0; i < 16; ++i) {
+    std::string p = "p" + std::to_string(i);
+    objects += " " + p;
+    init += " (on " + p + " a) (store-in " + p + " b)";
+    goal += " (on " + p + " b)";
+  }
+  std::string problem =
+      "(define (problem fall-back) (:domain restock)\n"
+      "  (:objects r - robot w1 w2 - waypoint a b - table" +
+      objects +
+      " - product)\n"
+      "  (:init (robot-at r w1) (table-at a w1) (table-at b w2)" +
+      init +
+      " (= (pick-time) 1) (= (place-time) 1) (= (free-slots a) 0) (= (free-slots b) 16)\n"
+      "   (= (travel-time w1 w2) 2) (= (travel-time w2 w1) 2) (= (travel-time w1 w1) 0.1)\n"
+      "   (= (travel-time w2 w2) 0.1))\n"
+      "  (:goal (and" +
+      goal + ")))\n";
+  Problem t = load(domain, problem);
+  ASSERT_TRUE(t.ok);
+  SearchResult r = search(t.task, first_plan());
+  ASSERT_TRUE(ValidPlan(t, r));
+  EXPECT_EQ(count_by_name(r.plan)["place"], 16);
 }
 
 TEST(SearchRestock, TimeLimitDuringImprovementKeepsTheBestPlanSoFar) {
@@ -982,7 +1041,6 @@ TEST(SearchRestock, TimeLimitDuringImprovementKeepsTheBestPlanSoFar) {
   ExpectOneChainPerProduct(r.plan, {"place"});
   EXPECT_LE(r.makespan, 120.015 + 1e-9);
 }
-
 
 // The shipped domain takes its durations and table capacities from numeric fluents the
 // knowledge base writes: a valid plan places every product, and no schedule is shorter than the
