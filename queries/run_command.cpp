@@ -299,6 +299,10 @@ bool report_stage(knowledge::Store& store, const Placements& placements, const P
   summary["plan"] = {{"found", solution.outcome == planner::SearchOutcome::Solved},
                      {"valid", solution.valid()},
                      {"makespan", solution.makespan},
+                     {"makespan_bound", solution.makespan_bound},
+                     {"gap_percent", solution.valid() && solution.makespan_bound > 0
+                                         ? nlohmann::json(solution.gap_percent())
+                                         : nlohmann::json()},
                      {"steps", steps},
                      {"expanded", solution.search.expanded},
                      {"evaluated", solution.search.evaluated},
