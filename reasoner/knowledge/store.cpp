@@ -429,7 +429,9 @@ std::vector<ProductRow> load_products(const std::string& path, Diagnostics& diag
     diag.error(SourceLocation{file, where[1], 1}, "tag '" + tag + "' is listed more than once (lines " + list +
                                                       "); the product is not placed, it needs inspection");
     rejected_reason[tag] = "listed more than once in the product list (lines " + list + ")";
-    rows.erase(std::remove_if(rows.begin(), rows.end(), [&](const ProductRow& r) { return r.tag == tag; }), rows.end());
+    const std::string& twice = tag;  // a structured binding cannot be captured in C++17
+    rows.erase(std::remove_if(rows.begin(), rows.end(), [&twice](const ProductRow& r) { return r.tag == twice; }),
+               rows.end());
   }
   for (const auto& [tag, reason] : rejected_reason) rejected.push_back({tag, reason, lines_of[tag].front()});
   return rows;
