@@ -3,7 +3,9 @@
 find_package(Simbody REQUIRED)
 find_package(urdfdom REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+# No imgcodecs: Debian's brings GDAL and some 150 libraries; PNGs are written with libpng.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
+find_package(PNG REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(fmt REQUIRED)
 find_package(apriltag REQUIRED)
@@ -27,8 +29,11 @@ add_library(restock_simulator ${SIMULATOR_SOURCES})
 target_include_directories(restock_simulator PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(restock_simulator
   PUBLIC restock_reasoner restock_knowledge restock_planner restock_simbody
-  PRIVATE urdfdom::urdfdom_model Eigen3::Eigen ${OpenCV_LIBS} yaml-cpp fmt::fmt restock_warnings)
+  PRIVATE urdfdom::urdfdom_model Eigen3::Eigen ${OpenCV_LIBS} PNG::PNG yaml-cpp fmt::fmt restock_warnings)
 target_compile_definitions(restock_simulator PRIVATE RESTOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # perception/: the camera renders with OSMesa (GL entry points from libOSMesa, no libGL) and its
 # header hands out cv::Mat images; tags are detected by apriltag.
 target_link_libraries(restock_simulator PUBLIC ${OpenCV_LIBS} PRIVATE apriltag::apriltag apriltag::apriltag-utils PkgConfig::OSMESA)
+# A binary records only the shared libraries it calls into, so commands that never render do not
+# load OSMesa (and its LLVM) at start.
+target_link_options(restock_simulator INTERFACE -Wl,--as-needed)

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <png.h>
 
 #include "simulator/model/kinematics.h"
 
@@ -22,6 +22,20 @@ cv::Scalar kind_colour(const std::string& kind) {  // BGR
 }
 
 }  // namespace
+
+bool write_png(const std::string& path, const cv::Mat& bgr) {
+  // libpng's simplified API: OpenCV's image codecs would bring GDAL and some 150 libraries into
+  // every restock process.
+  if (bgr.type() != CV_8UC3 || !bgr.isContinuous()) return false;
+  png_image image{};
+  image.version = PNG_IMAGE_VERSION;
+  image.width = static_cast<png_uint_32>(bgr.cols);
+  image.height = static_cast<png_uint_32>(bgr.rows);
+  image.format = PNG_FORMAT_BGR;
+  bool ok = png_image_write_to_file(&image, path.c_str(), 0, bgr.data, static_cast<png_int_32>(bgr.step[0]), nullptr);
+  png_image_free(&image);
+  return ok;
+}
 
 bool write_map_png(const std::string& path, const world::Scene& scene, const SimTK::State& state,
                    const std::map<std::string, std::string>& goal_kind, const std::string& caption) {
@@ -97,7 +111,7 @@ bool write_map_png(const std::string& path, const world::Scene& scene, const Sim
                 cv::LINE_AA);
     x += 24 + 8 * static_cast<int>(kind.size());
   }
-  return cv::imwrite(path, img);
+  return write_png(path, img);
 }
 
 }  // namespace restock::simulator::report

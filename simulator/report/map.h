@@ -6,10 +6,14 @@
 #include <string>
 
 #include <Simbody.h>
+#include <opencv2/core.hpp>
 
 #include "simulator/world/scene.h"
 
 namespace restock::simulator::report {
+
+/// Writes an 8-bit BGR image as a PNG file.
+bool write_png(const std::string& path, const cv::Mat& bgr);
 
 /// Writes the map of `state` to a PNG file; `goal_kind` maps a product to its goal table's kind.
 bool write_map_png(const std::string& path, const world::Scene& scene, const SimTK::State& state,
