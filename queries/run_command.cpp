@@ -38,7 +38,7 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 struct RunOptions {
-  std::string store, out, style = "clean", scenario, integrator = "rk-merson";
+  std::string store, out, style = "clean", scenario, integrator = "semi-explicit-euler2";
   double time_limit = 10;
   bool quiet = false, simulate = true, maps = true;
   int max_replans = 3;
