@@ -11,12 +11,12 @@ namespace restock::queries {
 /// Exit codes shared by every subcommand.
 enum ExitCode : int {
   kOk = 0,
-  kInputError = 1,   // the program, a fact file or a query is wrong (messages say where)
-  kUsageError = 2,   // the command line is wrong
-  kDoesNotHold = 3,  // --explain: the fact does not hold
-  kNoPlan = 4,       // plan: the problem has no solution (the search space is exhausted)
-  kTimeOut = 5,      // plan: no plan within the time limit
-  kInvalidPlan = 6,  // validate: the plan is not valid (and plan: the planner's plan failed validation)
+  kInputError = 1,       // the program, a fact file or a query is wrong (messages say where)
+  kUsageError = 2,       // the command line is wrong
+  kDoesNotHold = 3,      // --explain: the fact does not hold
+  kNoPlan = 4,           // plan: the problem has no solution (the search space is exhausted)
+  kTimeOut = 5,          // plan: no plan within the time limit
+  kInvalidPlan = 6,      // validate: the plan is not valid (and plan: the planner's plan failed validation)
   kExecutionFailed = 7,  // run: the simulated robot did not bring every product to its table
 };
 

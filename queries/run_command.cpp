@@ -296,17 +296,17 @@ bool report_stage(knowledge::Store& store, const Placements& placements, const P
   nlohmann::json steps = nlohmann::json::array();
   for (const auto& s : solution.plan.steps)
     steps.push_back({{"time", s.time}, {"action", s.action}, {"args", s.args}, {"duration", s.duration}});
-  summary["plan"] = {{"found", solution.outcome == planner::SearchOutcome::Solved},
-                     {"valid", solution.valid()},
-                     {"makespan", solution.makespan},
-                     {"makespan_bound", solution.makespan_bound},
-                     {"gap_percent", solution.valid() && solution.makespan_bound > 0
-                                         ? nlohmann::json(solution.gap_percent())
-                                         : nlohmann::json()},
-                     {"steps", steps},
-                     {"expanded", solution.search.expanded},
-                     {"evaluated", solution.search.evaluated},
-                     {"ground_actions", solution.grounding.ground_actions}};
+  summary["plan"] = {
+      {"found", solution.outcome == planner::SearchOutcome::Solved},
+      {"valid", solution.valid()},
+      {"makespan", solution.makespan},
+      {"makespan_bound", solution.makespan_bound},
+      {"gap_percent",
+       solution.valid() && solution.makespan_bound > 0 ? nlohmann::json(solution.gap_percent()) : nlohmann::json()},
+      {"steps", steps},
+      {"expanded", solution.search.expanded},
+      {"evaluated", solution.search.evaluated},
+      {"ground_actions", solution.grounding.ground_actions}};
   summary["timings_s"] = timings;
   std::vector<std::string> files = {"problem.pddl", "domain.pddl", "plan.txt", "summary.json", "gantt.svg"};
   if (executed) {

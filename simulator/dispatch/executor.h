@@ -36,15 +36,15 @@ struct ExecuteOptions {
   double weigh_period_s = 0.02;      // the wrist is read this often while weighing
   double trajectory_period_s = 0.1;  // trajectory.csv rows
   int max_replans = 3;
-  double overrun_fraction = 0.10;        // an action this much longer than planned (and 0.5 s) is reported
-  double plan_time_limit_s = 10;         // CPU seconds per replan
+  double overrun_fraction = 0.10;  // an action this much longer than planned (and 0.5 s) is reported
+  double plan_time_limit_s = 10;   // CPU seconds per replan
   // semi-explicit-euler2 (Simbody's error-controlled semi-explicit Euler) is
   // the fastest of Simbody's integrators on this scene at the same tool and weighing accuracy
   // (tests/benchmarks/sim/run.py); also rk-merson, rk3, rk-feldberg, verlet, cpodes.
   std::string integrator = "semi-explicit-euler2";
-  double accuracy = 1e-3;                // the integrator's relative accuracy
-  std::string run_dir;                   // where trajectory.csv, log.txt and frames/ go ("" : nowhere)
-  bool maps = true;                      // a top-down map PNG after each action
+  double accuracy = 1e-3;                            // the integrator's relative accuracy
+  std::string run_dir;                               // where trajectory.csv, log.txt and frames/ go ("" : nowhere)
+  bool maps = true;                                  // a top-down map PNG after each action
   std::function<void(const std::string&)> progress;  // one line per action
 };
 

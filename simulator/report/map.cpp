@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include <opencv2/imgproc.hpp>
 #include <png.h>
+#include <opencv2/imgproc.hpp>
 
 #include "simulator/model/kinematics.h"
 
