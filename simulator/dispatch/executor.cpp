@@ -117,6 +117,23 @@ std::string real(double v) { return fmt::format("{:.6g}", v); }
 
 std::string dl_symbol(const std::string& s) { return "\"" + s + "\""; }
 
+/// The heading of a frame's x axis about the vertical (rad).
+double yaw_of(const Rotation& rotation) {
+  Vec3 x_axis = rotation.x();
+  return std::atan2(x_axis[1], x_axis[0]);
+}
+
+/// Of the four headings `base` + k quarter turns (a cube's faces), the one nearest `current`.
+double nearest_quarter_turn(double base, double current) {
+  double best = base, best_gap = 10;
+  for (int k = 0; k < 4; ++k) {
+    double yaw = base + k * SimTK::Pi / 2;
+    double gap = std::abs(std::remainder(yaw - current, 2 * SimTK::Pi));
+    if (gap < best_gap) best = yaw, best_gap = gap;
+  }
+  return best;
+}
+
 /// One phase of an arm action: the joint targets it moves to and when it ends.
 struct Phase {
   std::string name;
@@ -129,8 +146,6 @@ struct Phase {
 struct Activity {
   bool busy = false;
   planner::PlanStep step;
-  double planned_start_s = 0;
-  double start_s = 0;
   std::deque<Phase> phases;
   std::string product, table;
   int slot = -1;
@@ -158,8 +173,10 @@ class Executor {
   std::vector<std::vector<std::string>> answers(const std::string& query);
   void tell(const std::string& relation, const std::vector<std::string>& fields, bool assert_it,
             std::vector<std::string>& changes);
-  void evaluate(std::vector<std::string>& changes);
+  void evaluate();
   std::string goal_table(const std::string& product);
+  /// The world's duration of one phase of the arm's pick or place.
+  double phase_seconds(const std::string& action, const std::string& phase) const;
 
   // Simulation.
   void step_to(double t);
@@ -246,8 +263,7 @@ void Executor::tell(const std::string& relation, const std::vector<std::string>&
   if (ok) changes.push_back((assert_it ? "+" : "-") + atom);
 }
 
-void Executor::evaluate(std::vector<std::string>& changes) {
-  (void)changes;
+void Executor::evaluate() {
   if (!engine_.evaluate()) {
     log("knowledge base: evaluation failed: " + engine_.diagnostics().format_all(false));
     engine_.diagnostics().clear();
@@ -257,6 +273,12 @@ void Executor::evaluate(std::vector<std::string>& changes) {
 std::string Executor::goal_table(const std::string& product) {
   auto rows = answers("goal_on(" + dl_symbol(product) + ", T)");
   return rows.empty() ? "" : rows[0][0];
+}
+
+double Executor::phase_seconds(const std::string& action, const std::string& phase) const {
+  for (const auto& p : store_.world().geometry.arm_phases)
+    if (p.action == action && p.phase == phase) return p.seconds;
+  return 0.0;
 }
 
 std::size_t Executor::robot_index(const std::string& name) const {
@@ -298,7 +320,6 @@ bool Executor::set_up() {
     spec.mass_kg = scenario_.true_mass_kg.count(row[0]) ? scenario_.true_mass_kg.at(row[0]) : listed_mass_[row[0]];
     if (!(spec.mass_kg > 0)) spec.mass_kg = 0.05;  // an empty package still has its box
     spec.pose_ground_product = slot_pose(*table, slot);
-    // Resting on the top: the contact spheres just touch it.
     specs_.push_back(spec);
   }
   for (const auto& [tag, kg] : scenario_.true_mass_kg)
@@ -396,16 +417,9 @@ std::optional<std::vector<double>> Executor::solve_arm(std::size_t robot, const 
 Transform Executor::grasp_orientation_pose(std::size_t robot, const Vec3& p, double product_yaw) const {
   // Top-down: the tool's z points down; of the four yaws that align the fingers with the cube's
   // faces, the one nearest the tool's own (the arm turns least).
-  Transform tcp = pose_ground_tcp(robot, integrator_->getState());
-  Vec3 x_axis = tcp.R().x();
-  double current = std::atan2(x_axis[1], x_axis[0]);
-  double best = product_yaw, best_gap = 10;
-  for (int k = 0; k < 4; ++k) {
-    double yaw = product_yaw + k * SimTK::Pi / 2;
-    double gap = std::abs(std::remainder(yaw - current, 2 * SimTK::Pi));
-    if (gap < best_gap) best = yaw, best_gap = gap;
-  }
-  Rotation down = Rotation(best, SimTK::ZAxis) * Rotation(SimTK::Pi, SimTK::XAxis);
+  double current = yaw_of(pose_ground_tcp(robot, integrator_->getState()).R());
+  Rotation down =
+      Rotation(nearest_quarter_turn(product_yaw, current), SimTK::ZAxis) * Rotation(SimTK::Pi, SimTK::XAxis);
   return Transform(down, p);
 }
 
@@ -413,7 +427,8 @@ bool Executor::check_reach() {
   // From each table's waypoint, the arm must reach every slot of its top from above.
   const auto& world = store_.world();
   bool ok = true;
-  for (std::size_t r = 0; r < scene_->robots().size() && r < 1; ++r) {
+  // Every robot of a world is built from the same robot file: the first one stands for all.
+  for (std::size_t r = 0; r < std::min<std::size_t>(scene_->robots().size(), 1); ++r) {
     for (const auto& table : world.tables) {
       const knowledge::Waypoint* wp = world.waypoint(table.waypoint);
       State state = integrator_->getState();
@@ -499,15 +514,6 @@ void Executor::sleep_resting_products() {
     if (quiet_s_[p.tag] >= 0.3) to_lock.push_back(p.body);
   }
   last_sleep_check_s_ = state.getTime();
-  static const bool trace = std::getenv("RESTOCK_SIM_TRACE") != nullptr;
-  if (trace)
-    for (const auto& p : scene_->products())
-      if (!scene_->matter.getMobilizedBody(p.body).isLocked(state) && !held.count(p.body) &&
-          std::fmod(state.getTime(), 5.0) < options_.control_period_s - 1e-9) {
-        auto [v, w] = scene_->product_speed(state, p);
-        std::fprintf(stderr, "  awake %s: %.2e m/s %.2e rad/s z %.4f\n", p.tag.c_str(), v, w,
-                     scene_->pose_ground_product(state, p).p()[2]);
-      }
   if (to_lock.empty()) return;
   State& advanced = integrator_->updAdvancedState();
   for (auto body : to_lock) scene_->matter.getMobilizedBody(body).lock(advanced);
@@ -555,20 +561,12 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
   const auto& world = store_.world();
   const std::string rname = scene_->robots()[robot].name;
   Activity& a = activities_[robot];
-  const auto& phases = world.geometry.arm_phases;
-  auto phase_s = [&](const std::string& action, const std::string& phase) {
-    for (const auto& p : phases)
-      if (p.action == action && p.phase == phase) return p.seconds;
-    return 0.0;
-  };
   std::string text = "(" + step.action;
   for (const auto& x : step.args) text += " " + x;
   text += ")";
   double now = integrator_->getTime();
   a = Activity{};
   a.step = step;
-  a.planned_start_s = planned_start;
-  a.start_s = now;
   a.record.robot = rname;
   a.record.text = text;
   a.record.action = step.action;
@@ -589,7 +587,7 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     if (!from || !to) return fail("unknown waypoint");
     tell("robot_position", {dl_symbol(rname), dl_symbol(step.args[1])}, false, changes);
     tell("robot_left_start", {dl_symbol(rname)}, true, changes);
-    evaluate(changes);
+    evaluate();
     const auto& g = world.geometry;
     double duration =
         controllers_->targets(robot).base.move(now, control::PlanarPose{from->x_m, from->y_m, from->yaw_rad},
@@ -614,16 +612,14 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     // the table the knowledge base says.
     if (!body || scene_->resting_place(integrator_->getState(), *body) != t) {
       tell("found_missing", {dl_symbol(p)}, true, changes);
-      evaluate(changes);
+      evaluate();
       replan_needed("'" + p + "' is not on '" + t + "' where the knowledge base has it");
       return fail("product not found on " + t);
     }
     Transform pose = scene_->pose_ground_product(integrator_->getState(), *body);
     std::normal_distribution<double> noise(0, scenario_.pose_noise_m);
     Vec3 seen = pose.p() + (scenario_.pose_noise_m > 0 ? Vec3(noise(rng_), noise(rng_), 0) : Vec3(0));
-    Vec3 x_axis = pose.R().x();
-    double yaw = std::atan2(x_axis[1], x_axis[0]);
-    Transform grasp = grasp_orientation_pose(robot, seen, yaw);
+    Transform grasp = grasp_orientation_pose(robot, seen, yaw_of(pose.R()));
     Transform above(grasp.R(), grasp.p() + Vec3(0, 0, 0.15));
     Transform lifted(grasp.R(), grasp.p() + Vec3(0, 0, 0.20));
     auto q_above = solve_arm(robot, above, arm_q(robot));
@@ -631,14 +627,14 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     auto q_lift = q_grasp ? solve_arm(robot, lifted, *q_grasp) : std::nullopt;
     if (!q_lift) {
       tell("out_of_reach", {dl_symbol(p)}, true, changes);
-      evaluate(changes);
+      evaluate();
       replan_needed("'" + p + "' is out of the arm's reach");
       return fail("out of reach");
     }
     double half = scene_->products().empty() ? 0.03 : body->size_m / 2;
     double t0 = now;
     auto add = [&](const std::string& name, std::vector<double> q, double finger) {
-      t0 += phase_s("pick", name);
+      t0 += phase_seconds("pick", name);
       a.phases.push_back(Phase{name, t0, std::move(q), finger});
     };
     add("approach", *q_above, half + 0.015);
@@ -649,7 +645,7 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     add("retract", model::arm_home_q(), -1);
     a.busy = true;
     Phase& first = a.phases.front();
-    start_joint_moves(robot, first.arm_q, first.finger_q, phase_s("pick", "approach"));
+    start_joint_moves(robot, first.arm_q, first.finger_q, phase_seconds("pick", "approach"));
     reinitialize();
     return true;
   }
@@ -685,16 +681,8 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     // Tool pose that puts the product there, keeping the grasp's offset; the product's yaw
     // aligned with the table (the tool yaw nearest its present one, among the four).
     Transform tcp_now = pose_ground_tcp(robot, integrator_->getState());
-    Transform product_now = tcp_now * targets.pose_tcp_product;
-    Vec3 x_axis = product_now.R().x();
-    double yaw_now = std::atan2(x_axis[1], x_axis[0]);
-    double best = table->yaw_rad, gap = 10;
-    for (int k = 0; k < 4; ++k) {
-      double y = table->yaw_rad + k * SimTK::Pi / 2;
-      double d = std::abs(std::remainder(y - yaw_now, 2 * SimTK::Pi));
-      if (d < gap) best = y, gap = d;
-    }
-    Transform want_product(Rotation(best, SimTK::ZAxis), target.p());
+    double yaw_now = yaw_of((tcp_now * targets.pose_tcp_product).R());
+    Transform want_product(Rotation(nearest_quarter_turn(table->yaw_rad, yaw_now), SimTK::ZAxis), target.p());
     Transform tcp_place = want_product * ~targets.pose_tcp_product;
     Transform tcp_above(tcp_place.R(), tcp_place.p() + Vec3(0, 0, 0.15));
     auto q_above = solve_arm(robot, tcp_above, arm_q(robot));
@@ -706,7 +694,7 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     }
     double t0 = now;
     auto add = [&](const std::string& name, std::vector<double> q, double finger) {
-      t0 += phase_s("place", name);
+      t0 += phase_seconds("place", name);
       a.phases.push_back(Phase{name, t0, std::move(q), finger});
     };
     add("approach", *q_above, -1);
@@ -715,7 +703,7 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     add("retract", model::arm_home_q(), -1);
     a.busy = true;
     Phase& first = a.phases.front();
-    start_joint_moves(robot, first.arm_q, first.finger_q, phase_s("place", "approach"));
+    start_joint_moves(robot, first.arm_q, first.finger_q, phase_seconds("place", "approach"));
     reinitialize();
     return true;
   }
@@ -730,10 +718,7 @@ void Executor::advance(std::size_t robot) {
   auto& targets = controllers_->targets(robot);
   if (phase.name == "weigh" && targets.holding) {
     // The wrist's reading over the still second half of the phase.
-    double half = 0;
-    for (const auto& p : store_.world().geometry.arm_phases)
-      if (p.action == "pick" && p.phase == "weigh") half = p.seconds / 2;
-    if (now >= phase.end_s - half) {
+    if (now >= phase.end_s - phase_seconds("pick", "weigh") / 2) {
       State state = integrator_->getState();
       scene_->system.realize(state, SimTK::Stage::Velocity);
       a.weigh_samples.push_back(controllers_->grasp_force(state, robot)[2] / 9.81);
@@ -745,7 +730,7 @@ void Executor::advance(std::size_t robot) {
   const State& state = integrator_->getState();
   if (phase.name == "drive") {
     tell("robot_position", {dl_symbol(rname), dl_symbol(a.step.args[2])}, true, changes);
-    evaluate(changes);
+    evaluate();
   } else if (phase.name == "descend") {
     // How close the tool came to its target, for the report.
     Transform tcp = pose_ground_tcp(robot, state);
@@ -766,7 +751,7 @@ void Executor::advance(std::size_t robot) {
       log(fmt::format("{}: '{}' is not between the fingers (offset {:.3f} {:.3f} {:.3f} m)", rname, a.product,
                       rel.p()[0], rel.p()[1], rel.p()[2]));
       tell("found_missing", {dl_symbol(a.product)}, true, changes);
-      evaluate(changes);
+      evaluate();
       replan_needed("the grasp of '" + a.product + "' failed");
       finish(robot, "grasp failed");
       return;
@@ -786,7 +771,7 @@ void Executor::advance(std::size_t robot) {
     kg = std::max(0.0, std::round(kg * 1000) / 1000);
     std::string before = goal_table(a.product);
     tell("weighed", {dl_symbol(a.product), real(kg)}, true, changes);
-    evaluate(changes);
+    evaluate();
     std::string after = goal_table(a.product);
     targets.believed_mass_kg = kg;
     double listed = listed_mass_.count(a.product) ? listed_mass_[a.product] : 0;
@@ -825,17 +810,17 @@ void Executor::advance(std::size_t robot) {
     for (const auto& row : answers("placed_at(" + dl_symbol(a.product) + ", T, S)"))
       tell("placed_at", {dl_symbol(a.product), dl_symbol(row[0]), row[1]}, false, changes);
     tell("held", {dl_symbol(rname), dl_symbol(a.product)}, true, changes);
-    evaluate(changes);
+    evaluate();
   } else if (a.step.action == "place") {
     const world::SceneProduct* body = scene_->product(a.product);
     std::string where = scene_->resting_place(state, *body);
     tell("held", {dl_symbol(rname), dl_symbol(a.product)}, false, changes);
     if (where == a.table) {
       tell("placed_at", {dl_symbol(a.product), dl_symbol(a.table), std::to_string(a.slot)}, true, changes);
-      evaluate(changes);
+      evaluate();
     } else {
       tell("found_missing", {dl_symbol(a.product)}, true, changes);
-      evaluate(changes);
+      evaluate();
       replan_needed("'" + a.product + "' did not come to rest on '" + a.table + "'");
       finish(robot, "released but not resting on " + a.table + (where.empty() ? "" : " (on " + where + ")"));
       return;
@@ -920,9 +905,7 @@ void Executor::record_trajectory() {
   }
   for (const auto& p : scene_->products()) {
     Transform pose = scene_->pose_ground_product(state, p);
-    Vec3 x_axis = pose.R().x();
-    row += fmt::format("\t{:.4f}\t{:.4f}\t{:.4f}\t{:.4f}", pose.p()[0], pose.p()[1], pose.p()[2],
-                       std::atan2(x_axis[1], x_axis[0]));
+    row += fmt::format("\t{:.4f}\t{:.4f}\t{:.4f}\t{:.4f}", pose.p()[0], pose.p()[1], pose.p()[2], yaw_of(pose.R()));
   }
   trajectory_ << row << "\n";
 }
