@@ -84,8 +84,9 @@ bool write_map_png(const std::string& path, const world::Scene& scene, const Sim
              cv::LINE_AA);
     SimTK::Vec3 tcp = model::pose_ground_link(scene.matter, state, *r.tcp).p();
     cv::circle(img, px(tcp[0], tcp[1]), 4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-    cv::putText(img, r.name, px(x - 0.32, y + 0.25), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(60, 60, 60), 1,
-                cv::LINE_AA);
+    // The name behind the robot, away from the table it faces.
+    cv::putText(img, r.name, px(x - 0.36 * std::cos(yaw), y - 0.36 * std::sin(yaw) + 0.2), cv::FONT_HERSHEY_SIMPLEX,
+                0.4, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
   }
   for (const auto& p : scene.products()) {
     SimTK::Transform pose = scene.pose_ground_product(state, p);
