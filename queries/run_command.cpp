@@ -40,7 +40,7 @@ using Clock = std::chrono::steady_clock;
 struct RunOptions {
   std::string store, out, style = "clean", scenario, integrator = "semi-explicit-euler2";
   double time_limit = 10;
-  bool quiet = false, simulate = true, maps = true;
+  bool quiet = false, simulate = true, maps = true, frames = true;
   int max_replans = 3;
 };
 
@@ -178,37 +178,63 @@ bool write_file(const fs::path& path, const std::string& text) {
   return static_cast<bool>(f);
 }
 
-/// Stage 4: the plan carried out by the simulated robot; the final state printed.
-std::optional<simulator::dispatch::ExecutionResult> execute_stage(knowledge::Store& store, const Planned& planned,
-                                                                  const RunOptions& o, const fs::path& dir,
-                                                                  reasoner::Diagnostics& diag, bool& failed) {
-  failed = false;
+/// The simulated world, opened before planning: the robot looks at the delivery table and the
+/// first problem is generated from what it saw.
+std::unique_ptr<simulator::dispatch::Simulation> open_stage(knowledge::Store& store, const RunOptions& o,
+                                                            const fs::path& dir, reasoner::Diagnostics& diag) {
   simulator::dispatch::Scenario scenario;
   if (!o.scenario.empty()) {
     auto loaded = simulator::dispatch::load_scenario(o.scenario, diag);
     std::cerr << diag.format_all();
     diag.clear();
-    if (!loaded) {
-      failed = true;
-      return std::nullopt;
-    }
+    if (!loaded) return nullptr;
     scenario = *loaded;
   }
   simulator::dispatch::ExecuteOptions eo;
   eo.run_dir = dir.string();
   eo.maps = o.maps;
+  eo.frames = o.frames;
   eo.max_replans = o.max_replans;
   eo.plan_time_limit_s = o.time_limit;
   eo.integrator = o.integrator;
   if (!o.quiet) eo.progress = [](const std::string& line) { std::cout << "  " << line << "\n" << std::flush; };
-  std::cout << "\nExecution (simulated):\n";
-  auto executed = simulator::dispatch::execute(store, planned.solution.plan, scenario, eo, diag);
+  auto sim = simulator::dispatch::Simulation::open(store, scenario, eo, diag);
   std::cerr << diag.format_all();
   diag.clear();
-  if (!executed) {
-    failed = true;
-    return std::nullopt;
-  }
+  return sim;
+}
+
+/// Stage 2 of a simulated run: what the robot's head camera sees on the delivery table, printed.
+std::optional<simulator::dispatch::Survey> look_stage(simulator::dispatch::Simulation& sim,
+                                                      reasoner::Diagnostics& diag) {
+  auto survey = sim.survey(diag);
+  std::cerr << diag.format_all();
+  diag.clear();
+  if (!survey) return std::nullopt;
+  std::cout << fmt::format("Looking: {} at '{}' looks over '{}' ({} view{}, {:.1f} s simulated):\n", survey->robot,
+                           survey->waypoint, survey->table, survey->views, survey->views == 1 ? "" : "s",
+                           survey->seconds);
+  std::vector<std::vector<std::string>> rows = {{"Tag", "On", "Slot", "x", "y", "z", "Listed", "Error mm"}};
+  for (const auto& g : survey->seen)
+    rows.push_back({g.tag, g.table.empty() ? "-" : g.table, g.slot < 0 ? "-" : std::to_string(g.slot),
+                    fmt::format("{:.3f}", g.x_m), fmt::format("{:.3f}", g.y_m), fmt::format("{:.3f}", g.z_m),
+                    g.listed ? "yes" : "no", fmt::format("{:.1f}", g.error_m * 1000)});
+  print_aligned(std::cout, rows, "  ", true);
+  for (const auto& tag : survey->not_seen)
+    std::cout << "  not seen: '" << tag << "' (listed, looked for, not on '" << survey->table << "')\n";
+  std::cout << "\n";
+  return survey;
+}
+
+/// Stage 5: the plan carried out by the simulated robot; the final state printed.
+std::optional<simulator::dispatch::ExecutionResult> execute_stage(simulator::dispatch::Simulation& sim,
+                                                                  const Planned& planned,
+                                                                  reasoner::Diagnostics& diag) {
+  std::cout << "\nExecution (simulated):\n";
+  auto executed = sim.run(planned.solution.plan, diag);
+  std::cerr << diag.format_all();
+  diag.clear();
+  if (!executed) return std::nullopt;
   std::cout << "\nFinal state (from the physics):\n";
   std::vector<std::vector<std::string>> rows = {{"Product", "Rests on", "x", "y", "z", "At rest"}};
   for (const auto& p : executed->products)
@@ -224,7 +250,7 @@ std::optional<simulator::dispatch::ExecutionResult> execute_stage(knowledge::Sto
   return executed;
 }
 
-/// Stage 5: the run folder's files: problem, domain, plan, Gantt chart, summary, and for a
+/// Stage 6: the run folder's files: problem, domain, plan, Gantt chart, summary, and for a
 /// simulated run the log, the final state (trajectory.csv and frames/ are written as it runs).
 bool report_stage(knowledge::Store& store, const Placements& placements, const Planned& planned,
                   const simulator::dispatch::ExecutionResult* executed, const fs::path& dir,
@@ -362,26 +388,40 @@ int run(const RunOptions& o) {
   auto store = load_stage(o, diag);
   if (!store) return kInputError;
   auto t_knowledge = Clock::now();
+  const bool simulate = o.simulate && style == planner::DomainStyle::Clean;
+  if (o.simulate && !simulate)
+    std::cerr << "restock run: the simulation executes clean-domain plans; the POPF-style plan is not executed\n";
+  std::optional<fs::path> dir;
+  std::unique_ptr<simulator::dispatch::Simulation> sim;
+  double looking_s = 0;
+  if (simulate) {
+    // The robot looks before anything is planned: the placements and the first problem follow
+    // from what it saw.
+    dir = make_run_folder(o);
+    if (!dir) return kInputError;
+    sim = open_stage(*store, o, *dir, diag);
+    if (!sim) return kInputError;
+    auto t_open = Clock::now();
+    if (!look_stage(*sim, diag)) return kInputError;
+    looking_s = seconds(t_open, Clock::now());
+  }
+  auto t_look = Clock::now();
   Placements placements = derive_stage(*store);
   auto planned = plan_stage(*store, o, style, diag);
   if (!planned) return kInputError;
   auto t_plan = Clock::now();
   int status = planned->status;
-  auto dir = make_run_folder(o);
+  if (!dir) dir = make_run_folder(o);
   if (!dir) return kInputError;
   std::optional<simulator::dispatch::ExecutionResult> executed;
-  if (o.simulate && planned->solution.valid()) {
-    if (style != planner::DomainStyle::Clean) {
-      std::cerr << "restock run: the simulation executes clean-domain plans; the POPF-style plan is not executed\n";
-    } else {
-      bool failed = false;
-      executed = execute_stage(*store, *planned, o, *dir, diag, failed);
-      if (failed) return kInputError;
-      if (!executed->completed && status == kOk) status = kExecutionFailed;
-    }
+  if (sim && planned->solution.valid()) {
+    executed = execute_stage(*sim, *planned, diag);
+    if (!executed) return kInputError;
+    if (!executed->completed && status == kOk) status = kExecutionFailed;
   }
   std::map<std::string, double> timings = {{"knowledge", seconds(t0, t_knowledge)},
-                                           {"planning", seconds(t_knowledge, t_plan)}};
+                                           {"planning", seconds(t_look, t_plan)}};
+  if (sim) timings["looking"] = looking_s;
   if (executed) timings["execution"] = executed->wall_seconds;
   timings["total"] = seconds(t0, Clock::now());
   if (!report_stage(*store, placements, *planned, executed ? &*executed : nullptr, *dir, timings)) status = kInputError;
@@ -413,6 +453,8 @@ Runner add_run_command(CLI::App& app) {
       ->check(CLI::IsMember(simulator::dispatch::integrator_names()));
   cmd->add_flag(
       "--no-maps", [o](std::int64_t) { o->maps = false; }, "No map PNG after each action");
+  cmd->add_flag(
+      "--no-frames", [o](std::int64_t) { o->frames = false; }, "No head camera PNG at each look");
   cmd->add_flag("-q,--quiet", o->quiet, "No progress line per action");
   return [cmd, o]() -> int {
     if (!cmd->parsed()) return -1;

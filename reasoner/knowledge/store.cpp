@@ -195,11 +195,16 @@ void read_geometry(YamlReader& y, const YAML::Node& doc, const std::string& path
                   {"place", "retract", 1.5}};
   if (YAML::Node n = doc["robot_model"]) {
     if (!n.IsMap()) {
-      y.error(n, "'robot_model' must be a map {file, base_speed, base_acceleration, base_turn_rate, arm_phases}");
+      y.error(n,
+              "'robot_model' must be a map {file, camera_info, base_speed, base_acceleration, base_turn_rate, "
+              "arm_phases}");
     } else {
-      y.only_keys(n, {"file", "base_speed", "base_acceleration", "base_turn_rate", "arm_phases"}, "'robot_model'");
+      y.only_keys(n, {"file", "camera_info", "base_speed", "base_acceleration", "base_turn_rate", "arm_phases"},
+                  "'robot_model'");
       if (y.text(n, "file", g.robot_file, false, "'robot_model'") && !g.robot_file.empty())
         g.robot_file = (fs::path(path).parent_path() / g.robot_file).lexically_normal().string();
+      if (y.text(n, "camera_info", g.camera_file, false, "'robot_model'") && !g.camera_file.empty())
+        g.camera_file = (fs::path(path).parent_path() / g.camera_file).lexically_normal().string();
       y.positive(n, "base_speed", g.base_speed_mps, "'robot_model'");
       y.positive(n, "base_acceleration", g.base_acceleration_mps2, "'robot_model'");
       y.positive(n, "base_turn_rate", g.base_turn_rate_radps, "'robot_model'");
@@ -259,7 +264,7 @@ std::optional<World> load_world(const std::string& path, Diagnostics& diag) {
     y.error(*doc, "a world description is a map with waypoints, tables, robots and delivery_table");
     return std::nullopt;
   }
-  y.only_keys(*doc, {"waypoints", "tables", "robots", "delivery_table", "geometry", "robot_model"},
+  y.only_keys(*doc, {"waypoints", "tables", "robots", "delivery_table", "geometry", "robot_model", "tags"},
               "the world description");
   YAML::Node wps = (*doc)["waypoints"];
   if (!wps || !wps.IsMap()) {
@@ -351,6 +356,34 @@ std::optional<World> load_world(const std::string& path, Diagnostics& diag) {
       y.error(*doc, "the world needs 'delivery_table': where delivered products stand (no single stock table)");
   }
   read_geometry(y, *doc, path, w);
+  if (YAML::Node tags = (*doc)["tags"]) {
+    // tag36h11 has 587 codes.
+    if (!tags.IsMap()) {
+      y.error(tags, "'tags' must map product tags to AprilTag ids (tag36h11: 0 to 586)");
+    } else {
+      std::map<int, std::string> by_id;
+      for (const auto& kv : tags) {
+        std::string name = kv.first.as<std::string>();
+        int id = -1;
+        try {
+          double v = kv.second.as<double>();
+          if (v == std::floor(v) && v >= 0 && v <= 586) id = static_cast<int>(v);
+        } catch (const YAML::Exception&) {
+        }
+        if (id < 0) {
+          y.error(kv.second, "the AprilTag id of '" + name + "' must be a whole number from 0 to 586 (tag36h11)");
+          continue;
+        }
+        if (by_id.count(id)) {
+          y.error(kv.second, "AprilTag id " + std::to_string(id) + " is given to both '" + by_id[id] + "' and '" +
+                                 name + "'");
+          continue;
+        }
+        by_id[id] = name;
+        w.tag_ids[name] = id;
+      }
+    }
+  }
   if (!y.ok) return std::nullopt;
   return w;
 }

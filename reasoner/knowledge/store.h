@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,6 +48,7 @@ struct Geometry {
   double slot_gap_m = 0.04;      // free space between neighbouring slots on a table top
   double table_offset_m = 0.65;  // a table's centre ahead of its waypoint, when its pose is not given
   std::string robot_file;        // URDF (absolute path after loading; empty: the shipped robot)
+  std::string camera_file;       // ROS camera_info YAML of the head camera (absolute; empty: the shipped one)
   double base_speed_mps = 0.5, base_acceleration_mps2 = 0.5, base_turn_rate_radps = 1.0;
   std::vector<ArmPhase> arm_phases;
 };
@@ -59,6 +61,9 @@ struct World {
   std::vector<Robot> robots;
   std::string delivery_table;
   Geometry geometry;
+  /// AprilTag (tag36h11) ids of product tags, where a tag's id is not the number its name ends
+  /// with (`tags: {name: id}`).
+  std::map<std::string, int> tag_ids;
   const Table* table(const std::string& name) const;
   const Waypoint* waypoint(const std::string& name) const;
 };

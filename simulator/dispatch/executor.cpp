@@ -19,6 +19,7 @@
 #include "planner/pddl/parser.h"
 #include "planner/solve.h"
 #include "simulator/control/controllers.h"
+#include "simulator/dispatch/eyes.h"
 #include "simulator/model/kinematics.h"
 #include "simulator/report/map.h"
 #include "simulator/world/scene.h"
@@ -53,7 +54,8 @@ std::optional<Scenario> load_scenario(const std::string& path, reasoner::Diagnos
   }
   if (doc.IsNull()) return s;
   if (!doc.IsMap()) {
-    diag.error(at(doc), "a scenario is a map {true_mass_kg, missing, weighing_noise_kg, seed}");
+    diag.error(at(doc), "a scenario is a map {true_mass_kg, missing, unlisted, weighing_noise_kg, camera_blur_px, "
+                        "camera_noise, seed}");
     return std::nullopt;
   }
   bool ok = true;
@@ -93,17 +95,26 @@ std::optional<Scenario> load_scenario(const std::string& path, reasoner::Diagnos
         continue;
       }
       for (const auto& tag : v) s.missing.insert(tag.as<std::string>());
+    } else if (key == "unlisted") {
+      if (!v.IsSequence()) {
+        diag.error(at(v), "'unlisted' must be a list of product tags");
+        ok = false;
+        continue;
+      }
+      for (const auto& tag : v) s.unlisted.push_back(tag.as<std::string>());
     } else if (key == "weighing_noise_kg") {
       number(v, "'weighing_noise_kg'", s.weighing_noise_kg);
-    } else if (key == "pose_noise_m") {
-      number(v, "'pose_noise_m'", s.pose_noise_m);
+    } else if (key == "camera_blur_px") {
+      number(v, "'camera_blur_px'", s.camera_blur_px);
+    } else if (key == "camera_noise") {
+      number(v, "'camera_noise'", s.camera_noise);
     } else if (key == "seed") {
       double seed = 0;
       if (number(v, "'seed'", seed)) s.seed = static_cast<unsigned>(seed);
     } else {
       diag.error(at(kv.first), "unknown key '" + key +
-                                   "' in the scenario (expected true_mass_kg, missing, weighing_noise_kg, "
-                                   "pose_noise_m, seed)");
+                                   "' in the scenario (expected true_mass_kg, missing, unlisted, "
+                                   "weighing_noise_kg, camera_blur_px, camera_noise, seed)");
       ok = false;
     }
   }
@@ -114,6 +125,12 @@ std::optional<Scenario> load_scenario(const std::string& path, reasoner::Diagnos
 namespace {
 
 std::string real(double v) { return fmt::format("{:.6g}", v); }
+
+// A look: the head turns in this time (its joints are fast; the camera is light), then the frame
+// is taken. A pick's look is its first part, within the approach's time.
+constexpr double kLookSeconds = 0.5;
+// Looking around a table: a step of the base to each side, along the table's width.
+constexpr double kStepAsideM = 0.3;
 
 std::string dl_symbol(const std::string& s) { return "\"" + s + "\""; }
 
@@ -134,6 +151,8 @@ double nearest_quarter_turn(double base, double current) {
   return best;
 }
 
+}  // namespace
+
 /// One phase of an arm action: the joint targets it moves to and when it ends.
 struct Phase {
   std::string name;
@@ -150,6 +169,7 @@ struct Activity {
   std::string product, table;
   int slot = -1;
   std::vector<double> weigh_samples;
+  SimTK::Vec3 believed{0};  // a pick: where the knowledge base has the product
   ActionRecord record;
 };
 
@@ -161,11 +181,14 @@ class Executor {
         engine_(store.engine()),
         scenario_(scenario),
         options_(options),
-        diag_(diag),
+        diag_(&diag),
         rng_(scenario.seed) {}
 
   bool set_up();
+  std::optional<Survey> survey();
   std::optional<ExecutionResult> run(const planner::Plan& plan);
+  void set_diagnostics(reasoner::Diagnostics& diag) { diag_ = &diag; }
+  const std::string& integrator_name() const { return options_.integrator; }
 
  private:
   // Knowledge base access.
@@ -191,6 +214,23 @@ class Executor {
   Transform grasp_orientation_pose(std::size_t robot, const Vec3& p, double product_yaw) const;
   bool check_reach();
 
+  // Looking.
+  /// Turns `robot`'s head to aim at `target` over `seconds` of simulation, then looks.
+  View look_at(std::size_t robot, const Vec3& target, double seconds);
+  void point_head(std::size_t robot, const perception::HeadAim& aim, double seconds);
+  /// Runs the simulation for `seconds` with no action starting (the robots' targets as they are).
+  void wait(double seconds);
+  /// Whether a point is a product's centre standing on a table's top.
+  bool on_top(const knowledge::Table& table, const Vec3& p) const;
+  /// Drives `robot`'s base from where it stands to `to` (simulated; the knowledge base is not told).
+  void drive(std::size_t robot, const control::PlanarPose& to);
+  control::PlanarPose base_pose(std::size_t robot) const;
+  /// Writes a view's annotated frame to frames/ (when frames are on); the file's name.
+  std::string save_frame(const View& view, const std::string& caption);
+  /// Ends a pick's look: finds the product in view (looking around if need be), then plans the
+  /// arm's motion to the pose seen; false when the pick cannot go on (finished with the reason).
+  bool plan_pick(std::size_t robot);
+
   // Dispatch.
   void load_plan(const planner::Plan& plan, double offset_s);
   bool start_action(std::size_t robot, const planner::PlanStep& step, double planned_start);
@@ -207,8 +247,10 @@ class Executor {
   reasoner::Engine& engine_;
   const Scenario& scenario_;
   ExecuteOptions options_;
-  reasoner::Diagnostics& diag_;
+  reasoner::Diagnostics* diag_;
   std::mt19937 rng_;
+  std::unique_ptr<Eyes> eyes_;
+  int frame_count_ = 0;
 
   std::vector<world::ProductSpec> specs_;
   std::unique_ptr<world::Scene> scene_;
@@ -309,7 +351,7 @@ bool Executor::set_up() {
     int slot = std::stoi(row[2]);
     if (holds("delivery_overflow(" + dl_symbol(row[0]) + ")")) {
       auto cap = answers("table_capacity(" + dl_symbol(row[1]) + ", N)");
-      diag_.error({}, fmt::format("{} products were delivered, but the delivery table '{}' has {} slots: make it "
+      diag_->error({}, fmt::format("{} products were delivered, but the delivery table '{}' has {} slots: make it "
                                   "larger in the world description",
                                   on.size(), row[1], cap.empty() ? "0" : cap[0][0]));
       return false;
@@ -322,14 +364,38 @@ bool Executor::set_up() {
     spec.pose_ground_product = slot_pose(*table, slot);
     specs_.push_back(spec);
   }
+  // Deliveries nobody listed stand on the delivery table's next slots.
+  if (!scenario_.unlisted.empty()) {
+    const knowledge::Table* table = world.table(world.delivery_table);
+    int capacity = 0;
+    for (const auto& row : answers("table_capacity(" + dl_symbol(table->name) + ", N)")) capacity = std::stoi(row[0]);
+    int slot = static_cast<int>(on.size());
+    for (const auto& tag : scenario_.unlisted) {
+      if (listed_mass_.count(tag)) {
+        diag_->error({}, "scenario: 'unlisted' product '" + tag + "' is in the product list");
+        return false;
+      }
+      if (slot >= capacity) {
+        diag_->error({}, fmt::format("scenario: no slot left on '{}' for unlisted product '{}' ({} slots)",
+                                     table->name, tag, capacity));
+        return false;
+      }
+      specs_.push_back(world::ProductSpec{tag, 0.5, slot_pose(*table, slot++)});
+    }
+  }
   for (const auto& [tag, kg] : scenario_.true_mass_kg)
-    if (!listed_mass_.count(tag)) diag_.warning({}, "scenario: product '" + tag + "' is not in the product list");
-  scene_ = world::Scene::build(world, specs_, diag_);
+    if (!listed_mass_.count(tag)) diag_->warning({}, "scenario: product '" + tag + "' is not in the product list");
+  scene_ = world::Scene::build(world, specs_, *diag_);
   if (!scene_) return false;
   controllers_ = std::make_unique<control::Controllers>(*scene_);
+  eyes_ = Eyes::create(world, scenario_.camera_blur_px, scenario_.camera_noise, scenario_.seed, *diag_);
+  if (!eyes_) return false;
   State state = scene_->initial_state(specs_);
   for (const auto& robot : scene_->robots()) {
-    model::set_arm_home(scene_->matter, state, robot.model);
+    // Stowed: the arm out of the head camera's view.
+    const std::vector<double> stow = model::arm_stow_q();
+    for (std::size_t i = 0; i < robot.arm_joints.size() && i < stow.size(); ++i)
+      model::set_joint_q(scene_->matter, state, robot.model.joints[robot.arm_joints[i]], stow[i]);
     for (int f : {robot.finger_left, robot.finger_right})
       model::set_joint_q(scene_->matter, state, robot.model.joints[f], 0.04);
   }
@@ -362,7 +428,7 @@ bool Executor::set_up() {
   else {
     std::string list;
     for (const auto& n : integrator_names()) list += (list.empty() ? "" : ", ") + n;
-    diag_.error({}, "unknown integrator '" + name + "' (expected " + list + ")");
+    diag_->error({}, "unknown integrator '" + name + "' (expected " + list + ")");
     return false;
   }
   integrator_->setAccuracy(options_.accuracy);
@@ -464,7 +530,7 @@ bool Executor::check_reach() {
                  ? lo
                  : hi) = mid;
           }
-          diag_.error({}, fmt::format("table '{}': its farthest slot is {:.2f} m from waypoint '{}', beyond the "
+          diag_->error({}, fmt::format("table '{}': its farthest slot is {:.2f} m from waypoint '{}', beyond the "
                                       "arm's reach of {:.2f} m at the table's height ({:.2f} m)",
                                       table.name, farthest, table.waypoint, lo, table.height_m));
           ok = false;
@@ -538,6 +604,236 @@ void Executor::start_joint_moves(std::size_t robot, const std::vector<double>& q
     }
 }
 
+control::PlanarPose Executor::base_pose(std::size_t robot) const {
+  const auto& r = scene_->robots()[robot];
+  const SimTK::MobilizedBody& base = scene_->matter.getMobilizedBody(r.model.joints[r.base_joint].body);
+  const State& state = integrator_->getState();
+  return control::PlanarPose{base.getOneQ(state, 1), base.getOneQ(state, 2), base.getOneQ(state, 0)};
+}
+
+void Executor::wait(double seconds) {
+  const double end = integrator_->getTime() + seconds;
+  while (integrator_->getTime() < end - 1e-9) {
+    step_to(std::min(end, integrator_->getTime() + options_.control_period_s));
+    sleep_resting_products();
+    record_trajectory();
+  }
+}
+
+void Executor::drive(std::size_t robot, const control::PlanarPose& to) {
+  const auto& g = store_.world().geometry;
+  const double duration = controllers_->targets(robot).base.move(integrator_->getTime(), base_pose(robot), to,
+                                                                 g.base_speed_mps, g.base_acceleration_mps2,
+                                                                 g.base_turn_rate_radps);
+  reinitialize();
+  wait(duration);
+}
+
+void Executor::point_head(std::size_t robot, const perception::HeadAim& aim, double seconds) {
+  const auto& r = scene_->robots()[robot];
+  auto& targets = controllers_->targets(robot);
+  const double now = integrator_->getTime();
+  for (auto [joint, q] : {std::pair{r.head_pan, aim.pan}, std::pair{r.head_tilt, aim.tilt}}) {
+    double from, v;
+    targets.joints[joint].evaluate(now, from, v);
+    targets.joints[joint] = control::JointMove{from, q, now, seconds};
+  }
+}
+
+View Executor::look_at(std::size_t robot, const Vec3& target, double seconds) {
+  const auto& r = scene_->robots()[robot];
+  point_head(robot, eyes_->aim(*scene_, integrator_->getState(), r, target), seconds * 0.8);
+  reinitialize();
+  wait(seconds);
+  return eyes_->look(*scene_, integrator_->getState(), r, target);
+}
+
+std::string Executor::save_frame(const View& view, const std::string& caption) {
+  if (options_.run_dir.empty() || !options_.frames) return "";
+  fs::path file = fs::path(options_.run_dir) / "frames" / fmt::format("look_{:03d}.png", ++frame_count_);
+  std::error_code ec;
+  fs::create_directories(file.parent_path(), ec);
+  if (!report::write_png(file.string(), eyes_->annotate(view, caption))) return "";
+  return file.string();
+}
+
+bool Executor::on_top(const knowledge::Table& table, const Vec3& p) const {
+  const Vec3 local = ~world::Scene::pose_ground_table_top(table) * p;
+  const double half = store_.world().geometry.product_size_m / 2;
+  return std::abs(local[0]) <= table.depth_m / 2 && std::abs(local[1]) <= table.width_m / 2 &&
+         std::abs(local[2] - half) < 0.02;
+}
+
+std::optional<Survey> Executor::survey() {
+  const auto& world = store_.world();
+  const knowledge::Table* table = world.table(world.delivery_table);
+  const knowledge::Waypoint* wp = table ? world.waypoint(table->waypoint) : nullptr;
+  if (!wp || scene_->robots().empty()) {
+    diag_->error({}, "the world has no delivery table to look at");
+    return std::nullopt;
+  }
+  const std::size_t r = 0;
+  const std::string rname = scene_->robots()[r].name;
+  Survey out;
+  out.robot = rname;
+  out.table = table->name;
+  out.waypoint = table->waypoint;
+  const double t0 = integrator_->getTime();
+  std::vector<std::string> changes;
+  // The robot looks from the table's waypoint: it drives there from wherever it stands.
+  auto at = answers("now_robot_at(" + dl_symbol(rname) + ", W)");
+  if (at.empty() || at[0][0] != table->waypoint) {
+    drive(r, control::PlanarPose{wp->x_m, wp->y_m, wp->yaw_rad});
+    if (!at.empty()) tell("robot_position", {dl_symbol(rname), dl_symbol(at[0][0])}, false, changes);
+    tell("robot_left_start", {dl_symbol(rname)}, true, changes);
+    tell("robot_position", {dl_symbol(rname), dl_symbol(table->waypoint)}, true, changes);
+    evaluate();
+    log(fmt::format("{}: drove from '{}' to '{}' to look at '{}'", rname, at.empty() ? "?" : at[0][0],
+                    table->waypoint, table->name));
+  }
+  // What the knowledge base expects there; the robot looks until it has seen all of it or has
+  // looked everywhere: the top's centre, its quarters, then the same from a step to each side.
+  std::set<std::string> expected;
+  for (const auto& row : answers("now_on(P, " + dl_symbol(table->name) + ", _)")) expected.insert(row[0]);
+  std::vector<Seen> seen;
+  auto missing = [&] {
+    std::vector<std::string> left;
+    for (const auto& tag : expected)
+      if (std::none_of(seen.begin(), seen.end(), [&](const Seen& s) { return s.tag == tag; })) left.push_back(tag);
+    return left;
+  };
+  const std::vector<Vec3> aims = eyes_->table_aims(*table);
+  bool stepped_aside = false;
+  for (double aside : {0.0, kStepAsideM, -kStepAsideM}) {
+    if (aside != 0) {
+      drive(r, control::PlanarPose{wp->x_m - aside * std::sin(wp->yaw_rad), wp->y_m + aside * std::cos(wp->yaw_rad),
+                                   wp->yaw_rad});
+      stepped_aside = true;
+      log(fmt::format("{}: steps {:.2f} m to the {} to look again ({} not seen yet)", rname, std::abs(aside),
+                      aside > 0 ? "left" : "right", missing().size()));
+    }
+    for (const Vec3& aim : aims) {
+      View view = look_at(r, aim, kLookSeconds);
+      ++out.views;
+      accumulate(seen, view);
+      std::string file = save_frame(view, fmt::format("t = {:.2f} s: {} looks at '{}': {} tags", integrator_->getTime(),
+                                                      rname, table->name, view.detections.size()));
+      if (!file.empty()) out.frames.push_back(file);
+      if (missing().empty()) break;
+    }
+    if (missing().empty()) break;
+  }
+  if (stepped_aside) drive(r, control::PlanarPose{wp->x_m, wp->y_m, wp->yaw_rad});
+  // What was seen becomes knowledge: each product where it stands (the nearest slot of its table).
+  const State& state = integrator_->getState();
+  for (const auto& s : seen) {
+    Sighting g;
+    g.tag = s.tag;
+    const Vec3 p = s.pose_ground_product.p();
+    g.x_m = p[0], g.y_m = p[1], g.z_m = p[2], g.yaw_rad = yaw_of(s.pose_ground_product.R());
+    g.listed = listed_mass_.count(s.tag) > 0;
+    if (const world::SceneProduct* body = scene_->product(s.tag))
+      g.error_m = (p - scene_->pose_ground_product(state, *body).p()).norm();
+    for (const auto& t : world.tables)
+      if (on_top(t, p)) g.table = t.name;
+    if (!g.table.empty()) {
+      double best = 1e9;
+      for (const auto& row : answers("slot(" + dl_symbol(g.table) + ", S, X, Y)")) {
+        const double d = (slot_pose(*world.table(g.table), std::stoi(row[0])).p() - p).norm();
+        if (d < best) best = d, g.slot = std::stoi(row[0]);
+      }
+      tell("seen",
+           {dl_symbol(g.tag), dl_symbol(g.table), std::to_string(g.slot), real(g.x_m), real(g.y_m), real(g.z_m),
+            real(g.yaw_rad)},
+           true, changes);
+    }
+    log(fmt::format("{}: sees '{}'{} at ({:.3f}, {:.3f}, {:.3f}){}, {:.1f} mm from where it is", rname, g.tag,
+                    g.listed ? "" : " (not in the product list)", g.x_m, g.y_m, g.z_m,
+                    g.table.empty() ? " on no table" : fmt::format(" on '{}' slot {}", g.table, g.slot),
+                    g.error_m * 1000));
+    out.seen.push_back(g);
+  }
+  tell("surveyed", {dl_symbol(table->name)}, true, changes);
+  evaluate();
+  out.not_seen = missing();
+  for (const auto& tag : out.not_seen)
+    log(fmt::format("{}: '{}' is listed but not on '{}' ({} views)", rname, tag, table->name, out.views));
+  out.facts = changes;
+  out.seconds = integrator_->getTime() - t0;
+  result_.survey = out;
+  write_map(fmt::format("t = {:.2f} s: {} looked at '{}'", integrator_->getTime(), rname, table->name));
+  return out;
+}
+
+bool Executor::plan_pick(std::size_t robot) {
+  Activity& a = activities_[robot];
+  const std::string rname = scene_->robots()[robot].name;
+  const auto& r = scene_->robots()[robot];
+  std::vector<std::string>& changes = a.record.changed_facts;
+  const knowledge::Table* table = store_.world().table(a.table);
+  auto find = [&](const View& v) -> std::optional<Transform> {
+    for (const auto& s : v.products)
+      if (s.tag == a.product && on_top(*table, s.pose_ground_product.p())) return s.pose_ground_product;
+    return std::nullopt;
+  };
+  View view = eyes_->look(*scene_, integrator_->getState(), r, a.believed);
+  save_frame(view, fmt::format("t = {:.2f} s: {} looks for '{}' on '{}'", integrator_->getTime(), rname, a.product,
+                               a.table));
+  std::optional<Transform> perceived = find(view);
+  int views = 1;
+  if (!perceived) {
+    // Looking around the table's top (glances: the head turns within the look's time).
+    for (const Vec3& aim : eyes_->table_aims(*table)) {
+      View v = eyes_->glance(*scene_, integrator_->getState(), r, aim);
+      ++views;
+      save_frame(v, fmt::format("t = {:.2f} s: {} looks around '{}' for '{}'", integrator_->getTime(), rname, a.table,
+                                a.product));
+      if ((perceived = find(v))) break;
+    }
+  }
+  if (!perceived) {
+    log(fmt::format("{}: '{}' is not in view on '{}' ({} views)", rname, a.product, a.table, views));
+    tell("found_missing", {dl_symbol(a.product)}, true, changes);
+    evaluate();
+    replan_needed("'" + a.product + "' is not on '" + a.table + "' where the knowledge base has it");
+    finish(robot, "product not seen on " + a.table);
+    return false;
+  }
+  const State& state = integrator_->getState();
+  if (const world::SceneProduct* body = scene_->product(a.product)) {
+    a.record.perception_error_m = (perceived->p() - scene_->pose_ground_product(state, *body).p()).norm();
+    log(fmt::format("{}: sees '{}' at ({:.3f}, {:.3f}, {:.3f}), {:.1f} mm from where it is", rname, a.product,
+                    perceived->p()[0], perceived->p()[1], perceived->p()[2], a.record.perception_error_m * 1000));
+  }
+  // The arm's motion to the pose seen: above it, down to it, grip, lift, weigh, back home.
+  Transform grasp = grasp_orientation_pose(robot, perceived->p(), yaw_of(perceived->R()));
+  Transform above(grasp.R(), grasp.p() + Vec3(0, 0, 0.15));
+  Transform lifted(grasp.R(), grasp.p() + Vec3(0, 0, 0.20));
+  auto q_above = solve_arm(robot, above, arm_q(robot));
+  auto q_grasp = q_above ? solve_arm(robot, grasp, *q_above) : std::nullopt;
+  auto q_lift = q_grasp ? solve_arm(robot, lifted, *q_grasp) : std::nullopt;
+  if (!q_lift) {
+    tell("out_of_reach", {dl_symbol(a.product)}, true, changes);
+    evaluate();
+    replan_needed("'" + a.product + "' is out of the arm's reach");
+    finish(robot, "out of reach");
+    return false;
+  }
+  const double half = store_.world().geometry.product_size_m / 2;
+  double t0 = a.record.start_s;
+  auto add = [&](const std::string& name, std::vector<double> q, double finger) {
+    t0 += phase_seconds("pick", name);
+    a.phases.push_back(Phase{name, t0, std::move(q), finger});
+  };
+  add("approach", *q_above, half + 0.015);
+  add("descend", *q_grasp, -1);
+  add("grip", {}, half - 0.001);
+  add("lift", *q_lift, -1);
+  add("weigh", {}, -1);
+  add("retract", model::arm_home_q(), -1);
+  return true;
+}
+
 void Executor::load_plan(const planner::Plan& plan, double offset_s) {
   for (auto& q : queues_) q.clear();
   planner::Plan shifted;
@@ -607,45 +903,22 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
       return false;
     a.product = p;
     a.table = t;
-    const world::SceneProduct* body = scene_->product(p);
-    // The product locator (ground truth until perception replaces it): the product must be on
-    // the table the knowledge base says.
-    if (!body || scene_->resting_place(integrator_->getState(), *body) != t) {
-      tell("found_missing", {dl_symbol(p)}, true, changes);
-      evaluate();
-      replan_needed("'" + p + "' is not on '" + t + "' where the knowledge base has it");
-      return fail("product not found on " + t);
+    // Where the knowledge base has the product: where the robot saw it, else its slot's centre.
+    auto rows = answers("seen(" + dl_symbol(p) + ", " + dl_symbol(t) + ", _, X, Y, Z, _)");
+    if (!rows.empty()) {
+      a.believed = Vec3(std::stod(rows[0][0]), std::stod(rows[0][1]), std::stod(rows[0][2]));
+    } else {
+      auto slot = answers("now_on(" + dl_symbol(p) + ", " + dl_symbol(t) + ", S)");
+      a.believed = slot_pose(*world.table(t), slot.empty() ? 0 : std::stoi(slot[0][0])).p();
     }
-    Transform pose = scene_->pose_ground_product(integrator_->getState(), *body);
-    std::normal_distribution<double> noise(0, scenario_.pose_noise_m);
-    Vec3 seen = pose.p() + (scenario_.pose_noise_m > 0 ? Vec3(noise(rng_), noise(rng_), 0) : Vec3(0));
-    Transform grasp = grasp_orientation_pose(robot, seen, yaw_of(pose.R()));
-    Transform above(grasp.R(), grasp.p() + Vec3(0, 0, 0.15));
-    Transform lifted(grasp.R(), grasp.p() + Vec3(0, 0, 0.20));
-    auto q_above = solve_arm(robot, above, arm_q(robot));
-    auto q_grasp = q_above ? solve_arm(robot, grasp, *q_above) : std::nullopt;
-    auto q_lift = q_grasp ? solve_arm(robot, lifted, *q_grasp) : std::nullopt;
-    if (!q_lift) {
-      tell("out_of_reach", {dl_symbol(p)}, true, changes);
-      evaluate();
-      replan_needed("'" + p + "' is out of the arm's reach");
-      return fail("out of reach");
-    }
-    double half = scene_->products().empty() ? 0.03 : body->size_m / 2;
-    double t0 = now;
-    auto add = [&](const std::string& name, std::vector<double> q, double finger) {
-      t0 += phase_seconds("pick", name);
-      a.phases.push_back(Phase{name, t0, std::move(q), finger});
-    };
-    add("approach", *q_above, half + 0.015);
-    add("descend", *q_grasp, -1);
-    add("grip", {}, half - 0.001);
-    add("lift", *q_lift, -1);
-    add("weigh", {}, -1);
-    add("retract", model::arm_home_q(), -1);
+    // The pick starts by looking at the product (the head turns while the arm waits): the arm's
+    // motion is planned to the pose seen when the look ends (plan_pick), within the approach's
+    // time.
+    const double look_s = std::min(kLookSeconds, phase_seconds("pick", "approach") / 2);
+    a.phases.push_back(Phase{"look", now + look_s, {}, -1});
     a.busy = true;
-    Phase& first = a.phases.front();
-    start_joint_moves(robot, first.arm_q, first.finger_q, phase_seconds("pick", "approach"));
+    perception::HeadAim aim = eyes_->aim(*scene_, integrator_->getState(), scene_->robots()[robot], a.believed);
+    point_head(robot, aim, look_s * 0.8);
     reinitialize();
     return true;
   }
@@ -700,7 +973,7 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     add("approach", *q_above, -1);
     add("descend", *q_place, -1);
     add("release", {}, store_.world().geometry.product_size_m / 2 + 0.015);
-    add("retract", model::arm_home_q(), -1);
+    add("retract", model::arm_stow_q(), -1);
     a.busy = true;
     Phase& first = a.phases.front();
     start_joint_moves(robot, first.arm_q, first.finger_q, phase_seconds("place", "approach"));
@@ -731,6 +1004,8 @@ void Executor::advance(std::size_t robot) {
   if (phase.name == "drive") {
     tell("robot_position", {dl_symbol(rname), dl_symbol(a.step.args[2])}, true, changes);
     evaluate();
+  } else if (phase.name == "look") {
+    if (!plan_pick(robot)) return;
   } else if (phase.name == "descend") {
     // How close the tool came to its target, for the report.
     Transform tcp = pose_ground_tcp(robot, state);
@@ -756,6 +1031,8 @@ void Executor::advance(std::size_t robot) {
       finish(robot, "grasp failed");
       return;
     }
+    log(fmt::format("{}: the grasp of '{}' holds (offset {:.3f} {:.3f} {:.3f} m)", rname, a.product, rel.p()[0],
+                    rel.p()[1], rel.p()[2]));
     State& adv = integrator_->updAdvancedState();
     scene_->matter.getMobilizedBody(body->body).unlock(adv);
     targets.holding = true;
@@ -921,10 +1198,10 @@ void Executor::write_map(const std::string& caption) {
 
 std::optional<ExecutionResult> Executor::run(const planner::Plan& plan) {
   auto wall0 = std::chrono::steady_clock::now();
-  load_plan(plan, 0);
+  load_plan(plan, integrator_->getTime());
   log(fmt::format("start: {} robots, {} products in the scene, plan of {} steps", scene_->robots().size(),
                   scene_->products().size(), plan.steps.size()));
-  write_map("t = 0: start");
+  write_map(fmt::format("t = {:.2f} s: start", integrator_->getTime()));
   const double dt = options_.control_period_s;
   double last_progress = 0;
   std::vector<double> waiting_since(activities_.size(), -1);
@@ -1003,10 +1280,14 @@ std::optional<ExecutionResult> Executor::run(const planner::Plan& plan) {
   for (std::size_t r = 0; r < activities_.size(); ++r)
     if (controllers_->targets(r).holding) held.insert(controllers_->targets(r).held_body);
   bool all_placed = true;
-  for (const auto& p : store_.products()) {
+  std::vector<std::string> tags;
+  for (const auto& p : store_.products()) tags.push_back(p.tag);
+  for (const auto& p : scene_->products())
+    if (!listed_mass_.count(p.tag)) tags.push_back(p.tag);
+  for (const auto& tag : tags) {
     ProductFinal f;
-    f.tag = p.tag;
-    const world::SceneProduct* body = scene_->product(p.tag);
+    f.tag = tag;
+    const world::SceneProduct* body = scene_->product(tag);
     if (!body) {
       f.place = "missing";
     } else {
@@ -1017,7 +1298,7 @@ std::optional<ExecutionResult> Executor::run(const planner::Plan& plan) {
       f.place = held.count(body->body) ? "held" : scene_->resting_place(state, *body);
       if (f.place.empty()) f.place = "unknown";
     }
-    std::string goal = goal_table(p.tag);
+    std::string goal = goal_table(tag);
     if (!goal.empty() && !(f.place == goal && f.resting)) all_placed = false;
     result_.products.push_back(f);
   }
@@ -1031,25 +1312,46 @@ std::optional<ExecutionResult> Executor::run(const planner::Plan& plan) {
   return result_;
 }
 
-}  // namespace
-
 std::vector<std::string> integrator_names() {
   return {"rk-merson", "rk3", "rk-feldberg", "verlet", "semi-explicit-euler2", "cpodes"};
 }
 
-std::optional<ExecutionResult> execute(knowledge::Store& store, const planner::Plan& plan, const Scenario& scenario,
-                                       const ExecuteOptions& options, reasoner::Diagnostics& diag) {
-  Executor executor(store, scenario, options, diag);
+namespace {
+
+/// Runs `body`; Simbody reports a failed integration (or a bad model) by exception: the
+/// simulation ends with it as an error.
+template <typename F>
+auto guarded(const std::string& integrator, reasoner::Diagnostics& diag, F body) -> decltype(body()) {
   try {
-    if (!executor.set_up()) return std::nullopt;
-    return executor.run(plan);
+    return body();
   } catch (const std::exception& e) {
-    // Simbody reports a failed integration (or a bad model) by exception: the run ends with it.
     std::string what = e.what();
     while (!what.empty() && (what.back() == '\n' || what.back() == ' ')) what.pop_back();
-    diag.error({}, "the simulation failed (integrator '" + options.integrator + "'): " + what);
-    return std::nullopt;
+    diag.error({}, "the simulation failed (integrator '" + integrator + "'): " + what);
+    return {};
   }
+}
+
+}  // namespace
+
+std::unique_ptr<Simulation> Simulation::open(knowledge::Store& store, const Scenario& scenario,
+                                             const ExecuteOptions& options, reasoner::Diagnostics& diag) {
+  std::unique_ptr<Simulation> sim(new Simulation());
+  sim->impl_ = std::make_unique<Executor>(store, scenario, options, diag);
+  if (!guarded(options.integrator, diag, [&] { return sim->impl_->set_up(); })) return nullptr;
+  return sim;
+}
+
+Simulation::~Simulation() = default;
+
+std::optional<Survey> Simulation::survey(reasoner::Diagnostics& diag) {
+  impl_->set_diagnostics(diag);
+  return guarded(impl_->integrator_name(), diag, [&] { return impl_->survey(); });
+}
+
+std::optional<ExecutionResult> Simulation::run(const planner::Plan& plan, reasoner::Diagnostics& diag) {
+  impl_->set_diagnostics(diag);
+  return guarded(impl_->integrator_name(), diag, [&] { return impl_->run(plan); });
 }
 
 }  // namespace restock::simulator::dispatch

@@ -7,6 +7,7 @@
 
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string>
@@ -23,12 +24,14 @@ struct Scenario {
   std::string file;
   std::map<std::string, double> true_mass_kg;  // a product that weighs other than its listed weight
   std::set<std::string> missing;               // listed but not delivered
+  std::vector<std::string> unlisted;           // delivered but not listed (on the next free delivery slots)
   double weighing_noise_kg = 0.002;            // standard deviation of the wrist scale
+  double camera_blur_px = 0;                   // Gaussian blur of the head camera's image (sigma, pixels)
+  double camera_noise = 0;                     // its additive Gaussian noise (sigma, grey levels of 255)
   unsigned seed = 1;                           // of the noise: runs are reproducible
-  double pose_noise_m = 0;                     // error of the product locator (until perception)
 };
-
-/// Reads a scenario file: {true_mass_kg: {tag: kg}, missing: [tag], weighing_noise_kg, seed}.
+/// Reads a scenario file: {true_mass_kg: {tag: kg}, missing: [tag], unlisted: [tag],
+/// weighing_noise_kg, camera_blur_px, camera_noise, seed}.
 std::optional<Scenario> load_scenario(const std::string& path, reasoner::Diagnostics& diag);
 
 struct ExecuteOptions {
@@ -45,7 +48,26 @@ struct ExecuteOptions {
   double accuracy = 1e-3;                            // the integrator's relative accuracy
   std::string run_dir;                               // where trajectory.csv, log.txt and frames/ go ("" : nowhere)
   bool maps = true;                                  // a top-down map PNG after each action
+  bool frames = true;                                // the head camera's frame at each look, annotated (PNG)
   std::function<void(const std::string&)> progress;  // one line per action
+};
+
+/// What the robot saw when it looked over a table before planning.
+struct Sighting {
+  std::string tag, table;  // table: the top it stands on ("" if none)
+  int slot = -1;           // the table's slot nearest to it
+  double x_m = 0, y_m = 0, z_m = 0, yaw_rad = 0;
+  bool listed = false;
+  double error_m = 0;  // seen against true position (the simulation's, for the log only)
+};
+struct Survey {
+  std::string robot, table, waypoint;
+  int views = 0;
+  std::vector<Sighting> seen;
+  std::vector<std::string> not_seen;  // listed products the robot looked for and did not see
+  std::vector<std::string> facts;     // told to the knowledge base
+  std::vector<std::string> frames;    // PNG files written
+  double seconds = 0;                 // simulated time it took
 };
 
 /// One executed action.
@@ -56,6 +78,8 @@ struct ActionRecord {
   double planned_start_s = 0, planned_duration_s = 0;
   double start_s = 0, end_s = 0;
   std::string outcome;  // "ok" or what went wrong
+  // A pick: how far the product's perceived position was from its true one (-1: not seen).
+  double perception_error_m = -1;
   std::vector<std::string> changed_facts;
 };
 
@@ -72,6 +96,7 @@ struct ExecutionResult {
   std::vector<std::string> log;  // log.txt's lines
   std::vector<ProductFinal> products;
   std::vector<planner::Plan> plans;  // the first plan and each replan (times in simulation time)
+  std::optional<Survey> survey;      // the look before planning, when there was one
   int replans = 0;
   double sim_seconds = 0, wall_seconds = 0;
   double max_tcp_error_m = 0;  // the largest distance of the tool from its target at a grasp or release
@@ -80,10 +105,30 @@ struct ExecutionResult {
 /// The integrators ExecuteOptions::integrator may name.
 std::vector<std::string> integrator_names();
 
-/// Runs `plan` (the plan for the store's current goals) on a simulation of the store's world.
-/// Errors that prevent a simulation at all (a robot file that does not load, a table out of
-/// reach, deliveries that do not fit on the delivery table) are in diag and give nullopt.
-std::optional<ExecutionResult> execute(knowledge::Store& store, const planner::Plan& plan, const Scenario& scenario,
-                                       const ExecuteOptions& options, reasoner::Diagnostics& diag);
+class Executor;
+
+/// A simulation of the store's world, the robots' controllers and their eyes. The knowledge base
+/// learns of the world only through what the robot senses.
+class Simulation {
+ public:
+  /// Builds the scene: the delivered products on the delivery table (as the scenario has them),
+  /// every robot at its start. Errors that prevent a simulation (a robot or camera file that
+  /// does not load, a table out of reach, deliveries that do not fit) are in diag: nullptr.
+  static std::unique_ptr<Simulation> open(knowledge::Store& store, const Scenario& scenario,
+                                          const ExecuteOptions& options, reasoner::Diagnostics& diag);
+  ~Simulation();
+
+  /// The first robot looks over the delivery table (driving to its waypoint first when it stands
+  /// elsewhere; looking around when a listed product is not in the first view) and tells the
+  /// knowledge base what it saw (seen/7, surveyed/1). Plan after it.
+  std::optional<Survey> survey(reasoner::Diagnostics& diag);
+
+  /// Runs `plan` (for the store's current goals), from the simulation's present time.
+  std::optional<ExecutionResult> run(const planner::Plan& plan, reasoner::Diagnostics& diag);
+
+ private:
+  Simulation() = default;
+  std::unique_ptr<Executor> impl_;
+};
 
 }  // namespace restock::simulator::dispatch

@@ -61,6 +61,11 @@ std::vector<std::string> arm_joint_names();
 /// From here damped least squares stays on the elbow-up branch over a table in front.
 std::vector<double> arm_home_q();
 
+/// Stowed: upper arm back and down, forearm up, gripper low over the base's front (the TCP about
+/// x 0.16 m, z 0.69 m in base_link), everything below the head camera's view of a table in front.
+/// The arm waits here empty-handed, so the camera sees the table it stands at.
+std::vector<double> arm_stow_q();
+
 /// The TCP's pose in base_link at arm_home_q() (computed from the URDF's chain).
 SimTK::Transform pose_base_tcp_home();
 

@@ -387,26 +387,29 @@
   <joint name="head_tilt_joint" type="revolute">
     <parent link="head_pan_link"/>
     <child link="head_tilt_link"/>
-    <origin xyz="0 0 0.08" rpy="0 0 0"/>
+    <origin xyz="0 0 0.12" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-0.8" upper="1.3" effort="10" velocity="2"/>
   </joint>
 
-  <!-- Camera housing, frame at its centre on the tilt axis. -->
+  <!-- Camera housing, frame on the tilt axis, reaching 8 cm forward of it. The axis stands 7 cm -->
+  <!-- above the pan stage and the lens 8 cm ahead of the axis, so that looking down at a table -->
+  <!-- top in front of the robot (up to 60 degrees below the horizontal) the pan stage stays out of -->
+  <!-- the image. -->
   <link name="head_tilt_link">
     <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <origin xyz="0.03 0 0" rpy="0 0 0"/>
       <mass value="0.6"/>
-      <inertia ixx="0.00146" ixy="0" ixz="0" iyy="0.00036" iyz="0" izz="0.00146"/>
+      <inertia ixx="0.00146" ixy="0" ixz="0" iyy="0.00068" iyz="0" izz="0.00178"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.06 0.16 0.06"/></geometry>
+      <origin xyz="0.03 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.10 0.16 0.06"/></geometry>
       <material name="head_white"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.06 0.16 0.06"/></geometry>
+      <origin xyz="0.03 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.10 0.16 0.06"/></geometry>
     </collision>
   </link>
 
@@ -415,7 +418,7 @@
   <joint name="camera_joint" type="fixed">
     <parent link="head_tilt_link"/>
     <child link="camera_link"/>
-    <origin xyz="0.03 0 0" rpy="0 0 0"/>
+    <origin xyz="0.08 0 0" rpy="0 0 0"/>
   </joint>
 
   <link name="camera_link"/>

@@ -1,0 +1,122 @@
+#include "simulator/dispatch/eyes.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+#include <opencv2/imgproc.hpp>
+
+#include "simulator/model/kinematics.h"
+
+namespace restock::simulator::dispatch {
+
+using SimTK::Transform;
+using SimTK::Vec3;
+
+std::unique_ptr<Eyes> Eyes::create(const knowledge::World& world, double blur_sigma_px, double noise_sigma,
+                                   unsigned seed, reasoner::Diagnostics& diag) {
+  const std::string file =
+      world.geometry.camera_file.empty() ? perception::default_camera_info_file() : world.geometry.camera_file;
+  auto info = perception::load_camera_info(file, diag);
+  if (!info) return nullptr;
+  std::unique_ptr<Eyes> eyes(new Eyes());
+  eyes->camera_ = *info;
+  eyes->product_size_m_ = world.geometry.product_size_m;
+  perception::TagMap tags;
+  for (const auto& [name, id] : world.tag_ids) tags.set(name, id);
+  perception::RenderOptions render;
+  render.tags = tags;
+  render.blur_sigma_px = blur_sigma_px;
+  render.noise_sigma = noise_sigma;
+  render.seed = seed;
+  eyes->renderer_ = perception::Renderer::create(eyes->camera_, diag, render);
+  if (!eyes->renderer_) return nullptr;
+  perception::DetectorOptions detect = perception::detector_options(world);
+  detect.tags = tags;
+  eyes->detector_ = std::make_unique<perception::TagDetector>(eyes->camera_, detect);
+  return eyes;
+}
+
+perception::HeadAim Eyes::aim(const world::Scene& scene, const SimTK::State& state, const world::SceneRobot& robot,
+                              const Vec3& target) const {
+  return perception::aim_head(scene, state, robot, target);
+}
+
+View Eyes::look(const world::Scene& scene, const SimTK::State& state, const world::SceneRobot& robot,
+                const Vec3& target) {
+  View v;
+  v.target = target;
+  v.pose_ground_camera = perception::pose_ground_camera(scene, state, robot).value_or(Transform());
+  v.image = renderer_->render(scene, state, v.pose_ground_camera);
+  v.detections = detector_->detect(v.image, v.pose_ground_camera);
+  v.products = perception::products_seen(v.detections);
+  return v;
+}
+
+View Eyes::glance(const world::Scene& scene, const SimTK::State& state, const world::SceneRobot& robot,
+                  const Vec3& target) {
+  SimTK::State turned = state;
+  perception::HeadAim a = aim(scene, turned, robot, target);
+  model::set_joint_q(scene.matter, turned, robot.model.joints[robot.head_pan], a.pan);
+  model::set_joint_q(scene.matter, turned, robot.model.joints[robot.head_tilt], a.tilt);
+  scene.system.realize(turned, SimTK::Stage::Position);
+  return look(scene, turned, robot, target);
+}
+
+cv::Mat Eyes::annotate(const View& view, const std::string& caption) const {
+  cv::Mat out = perception::draw_detections(view.image, view.detections, camera_, detector_->options().tag_size_m);
+  // Each product's name once, under its lowest tag.
+  for (const auto& p : view.products) {
+    double x = 0, bottom = 0;
+    int n = 0;
+    for (const auto& d : view.detections) {
+      if (d.id != p.id) continue;
+      x += d.centre.x, ++n;
+      for (const auto& c : d.corners) bottom = std::max(bottom, c.y);
+    }
+    if (n == 0) continue;
+    int baseline = 0;
+    const cv::Size size = cv::getTextSize(p.tag, cv::FONT_HERSHEY_SIMPLEX, 0.35, 1, &baseline);
+    const cv::Point at(cvRound(x / n) - size.width / 2, cvRound(bottom) + size.height + 4);
+    cv::rectangle(out, at + cv::Point(-1, baseline), at + cv::Point(size.width + 1, -size.height - 1),
+                  cv::Scalar(255, 255, 255), cv::FILLED);
+    cv::putText(out, p.tag, at, cv::FONT_HERSHEY_SIMPLEX, 0.35, cv::Scalar(40, 40, 200), 1, cv::LINE_AA);
+  }
+  cv::rectangle(out, cv::Point(0, 0), cv::Point(out.cols, 18), cv::Scalar(255, 255, 255), cv::FILLED);
+  cv::putText(out, caption, cv::Point(4, 13), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  return out;
+}
+
+std::vector<Vec3> Eyes::table_aims(const knowledge::Table& table) const {
+  const Transform top = world::Scene::pose_ground_table_top(table);
+  const double z = product_size_m_, dx = table.depth_m / 4, dy = table.width_m / 4;
+  return {top * Vec3(0, 0, z), top * Vec3(-dx, dy, z), top * Vec3(-dx, -dy, z), top * Vec3(dx, dy, z),
+          top * Vec3(dx, -dy, z)};
+}
+
+void accumulate(std::vector<Seen>& seen, const View& view) {
+  for (const auto& p : view.products) {
+    std::string support;
+    for (const auto& d : view.detections)
+      if (d.id == p.id && !d.support.empty()) support = d.support;
+    double w = 0;
+    for (const auto& d : view.detections)
+      if (d.id == p.id) w += perception::weight(d);
+    w = std::max(w, 1e-9);
+    Seen* s = nullptr;
+    for (auto& e : seen)
+      if (e.tag == p.tag) s = &e;
+    if (!s) {
+      seen.push_back(Seen{p.tag, p.pose_ground_product, support, 1, w});
+      continue;
+    }
+    const Vec3 mean = (s->weight * s->pose_ground_product.p() + w * p.pose_ground_product.p()) / (s->weight + w);
+    const SimTK::Rotation& R = w > s->weight ? p.pose_ground_product.R() : s->pose_ground_product.R();
+    s->pose_ground_product = Transform(R, mean);
+    if (s->support.empty()) s->support = support;
+    s->weight += w;
+    ++s->views;
+  }
+}
+
+}  // namespace restock::simulator::dispatch
