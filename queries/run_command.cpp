@@ -351,7 +351,7 @@ bool report_stage(knowledge::Store& store, const Placements& placements, const P
     if (!executed->stop_reason.empty()) final_state["stop_reason"] = executed->stop_reason;
     ok = write_file(dir / "final_state.json", final_state.dump(2) + "\n") && ok;
     nlohmann::json actions = nlohmann::json::array();
-    for (const auto& a : executed->actions)
+    for (const auto& a : executed->actions) {
       actions.push_back({{"robot", a.robot},
                          {"action", a.text},
                          {"planned_start", a.planned_start_s},
@@ -359,6 +359,8 @@ bool report_stage(knowledge::Store& store, const Placements& placements, const P
                          {"start", a.start_s},
                          {"duration", a.end_s - a.start_s},
                          {"outcome", a.outcome}});
+      if (a.perception_error_m >= 0) actions.back()["perception_error_m"] = a.perception_error_m;
+    }
     summary["execution"] = {{"completed", executed->completed},
                             {"sim_seconds", executed->sim_seconds},
                             {"wall_seconds", executed->wall_seconds},
@@ -366,6 +368,24 @@ bool report_stage(knowledge::Store& store, const Placements& placements, const P
                             {"replans", executed->replans},
                             {"max_tcp_error_m", executed->max_tcp_error_m},
                             {"actions", actions}};
+    if (const auto& survey = executed->survey) {
+      nlohmann::json seen = nlohmann::json::array();
+      for (const auto& g : survey->seen)
+        seen.push_back({{"tag", g.tag},
+                        {"table", g.table},
+                        {"slot", g.slot},
+                        {"x", g.x_m},
+                        {"y", g.y_m},
+                        {"z", g.z_m},
+                        {"yaw", g.yaw_rad},
+                        {"listed", g.listed},
+                        {"error_m", g.error_m}});
+      nlohmann::json frames = nlohmann::json::array();
+      for (const auto& f : survey->frames) frames.push_back(fs::path(f).lexically_relative(dir).string());
+      summary["looking"] = {{"robot", survey->robot}, {"table", survey->table}, {"waypoint", survey->waypoint},
+                            {"views", survey->views}, {"seconds", survey->seconds}, {"seen", seen},
+                            {"not_seen", survey->not_seen}, {"facts", survey->facts}, {"frames", frames}};
+    }
     for (const char* f : {"log.txt", "trajectory.csv", "final_state.json", "frames/"}) files.push_back(f);
   }
   summary["files"] = files;

@@ -131,6 +131,9 @@ std::string real(double v) { return fmt::format("{:.6g}", v); }
 constexpr double kLookSeconds = 0.5;
 // Looking around a table: a step of the base to each side, along the table's width.
 constexpr double kStepAsideM = 0.3;
+// A pick looks this many times, half a second apart (8 s: longer than another robot's pick at the
+// same table, whose arm may be in the way), before it reports its product missing.
+constexpr int kPickLooks = 16;
 
 std::string dl_symbol(const std::string& s) { return "\"" + s + "\""; }
 
@@ -170,6 +173,8 @@ struct Activity {
   int slot = -1;
   std::vector<double> weigh_samples;
   SimTK::Vec3 believed{0};  // a pick: where the knowledge base has the product
+  int looks = 0;            // a pick: looks that did not find it
+  double look_s = 0;        // a pick: the first look's time
   ActionRecord record;
 };
 
@@ -388,7 +393,15 @@ bool Executor::set_up() {
   scene_ = world::Scene::build(world, specs_, *diag_);
   if (!scene_) return false;
   controllers_ = std::make_unique<control::Controllers>(*scene_);
-  eyes_ = Eyes::create(world, scenario_.camera_blur_px, scenario_.camera_noise, scenario_.seed, *diag_);
+  std::vector<std::string> tags;
+  for (const auto& spec : specs_) tags.push_back(spec.tag);
+  for (const auto& p : store_.products())
+    if (!scenario_.missing.count(p.tag)) tags.push_back(p.tag);
+  std::sort(tags.begin(), tags.end());
+  tags.erase(std::unique(tags.begin(), tags.end()), tags.end());
+  auto tag_map = product_tags(world, tags, *diag_);
+  if (!tag_map) return false;
+  eyes_ = Eyes::create(world, *tag_map, scenario_.camera_blur_px, scenario_.camera_noise, scenario_.seed, *diag_);
   if (!eyes_) return false;
   State state = scene_->initial_state(specs_);
   for (const auto& robot : scene_->robots()) {
@@ -553,7 +566,8 @@ void Executor::step_to(double t) {
     integrator_->stepTo(t);
   }
   static const bool trace = std::getenv("RESTOCK_SIM_TRACE") != nullptr;
-  if (trace && std::fmod(t, 5.0) < options_.control_period_s - 1e-9)
+  static const double trace_every = std::getenv("RESTOCK_SIM_TRACE") ? std::atof(std::getenv("RESTOCK_SIM_TRACE")) : 0;
+  if (trace && std::fmod(t, trace_every > 0 ? trace_every : 5.0) < options_.control_period_s - 1e-9)
     std::fprintf(stderr, "sim %.2f s: %d steps, %d attempts, last step %.2e s\n", t, integrator_->getNumStepsTaken(),
                  integrator_->getNumStepsAttempted(), integrator_->getPreviousStepSizeTaken());
 }
@@ -776,9 +790,12 @@ bool Executor::plan_pick(std::size_t robot) {
       if (s.tag == a.product && on_top(*table, s.pose_ground_product.p())) return s.pose_ground_product;
     return std::nullopt;
   };
+  // Frames of the first look and the last (a robot that looks again and again saves two).
+  const bool keep = a.looks == 0 || a.looks + 1 == kPickLooks;
   View view = eyes_->look(*scene_, integrator_->getState(), r, a.believed);
-  save_frame(view, fmt::format("t = {:.2f} s: {} looks for '{}' on '{}'", integrator_->getTime(), rname, a.product,
-                               a.table));
+  if (keep)
+    save_frame(view, fmt::format("t = {:.2f} s: {} looks for '{}' on '{}'", integrator_->getTime(), rname, a.product,
+                                 a.table));
   std::optional<Transform> perceived = find(view);
   int views = 1;
   if (!perceived) {
@@ -786,13 +803,22 @@ bool Executor::plan_pick(std::size_t robot) {
     for (const Vec3& aim : eyes_->table_aims(*table)) {
       View v = eyes_->glance(*scene_, integrator_->getState(), r, aim);
       ++views;
-      save_frame(v, fmt::format("t = {:.2f} s: {} looks around '{}' for '{}'", integrator_->getTime(), rname, a.table,
+      if (keep)
+        save_frame(v, fmt::format("t = {:.2f} s: {} looks around '{}' for '{}'", integrator_->getTime(), rname, a.table,
                                 a.product));
       if ((perceived = find(v))) break;
     }
   }
+  if (!perceived && ++a.looks < kPickLooks) {
+    // Something may be in the way (another robot's arm): the robot looks again a little later.
+    log(fmt::format("{}: '{}' is not in view on '{}' ({} views): looks again in {:.1f} s", rname, a.product, a.table,
+                    views, kLookSeconds));
+    a.phases.push_back(Phase{"look", integrator_->getTime() + kLookSeconds, {}, -1});
+    return true;
+  }
   if (!perceived) {
-    log(fmt::format("{}: '{}' is not in view on '{}' ({} views)", rname, a.product, a.table, views));
+    log(fmt::format("{}: '{}' is not in view on '{}' ({} views, {} looks)", rname, a.product, a.table, views,
+                    a.looks));
     tell("found_missing", {dl_symbol(a.product)}, true, changes);
     evaluate();
     replan_needed("'" + a.product + "' is not on '" + a.table + "' where the knowledge base has it");
@@ -820,7 +846,8 @@ bool Executor::plan_pick(std::size_t robot) {
     return false;
   }
   const double half = store_.world().geometry.product_size_m / 2;
-  double t0 = a.record.start_s;
+  // The approach ends when planned, unless looking again took its time.
+  double t0 = std::max(a.record.start_s, integrator_->getTime() - a.look_s);
   auto add = [&](const std::string& name, std::vector<double> q, double finger) {
     t0 += phase_seconds("pick", name);
     a.phases.push_back(Phase{name, t0, std::move(q), finger});
@@ -915,6 +942,7 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     // motion is planned to the pose seen when the look ends (plan_pick), within the approach's
     // time.
     const double look_s = std::min(kLookSeconds, phase_seconds("pick", "approach") / 2);
+    a.look_s = look_s;
     a.phases.push_back(Phase{"look", now + look_s, {}, -1});
     a.busy = true;
     perception::HeadAim aim = eyes_->aim(*scene_, integrator_->getState(), scene_->robots()[robot], a.believed);
@@ -1256,8 +1284,10 @@ std::optional<ExecutionResult> Executor::run(const planner::Plan& plan) {
         const Phase& phase = activities_[r].phases.front();
         next = std::min(next, std::max(phase.end_s, now + 1e-6));
         if (phase.name == "weigh") next = std::min(next, now + options_.weigh_period_s);
-      } else if (!queues_[r].empty()) {
-        next = std::min(next, std::max(queues_[r].front().second, now + 1e-6));
+      } else if (!queues_[r].empty() && queues_[r].front().second > now + 1e-9) {
+        // A planned start still to come (one already due waits for its preconditions or for a
+        // replan: the next tick is soon enough).
+        next = std::min(next, queues_[r].front().second);
       }
     }
     step_to(next);

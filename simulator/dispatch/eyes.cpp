@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include <fmt/format.h>
 #include <opencv2/imgproc.hpp>
@@ -13,8 +14,41 @@ namespace restock::simulator::dispatch {
 using SimTK::Transform;
 using SimTK::Vec3;
 
-std::unique_ptr<Eyes> Eyes::create(const knowledge::World& world, double blur_sigma_px, double noise_sigma,
-                                   unsigned seed, reasoner::Diagnostics& diag) {
+std::optional<perception::TagMap> product_tags(const knowledge::World& world, const std::vector<std::string>& products,
+                                               reasoner::Diagnostics& diag) {
+  perception::TagMap tags;
+  std::map<int, std::string> by_id;
+  bool ok = true;
+  for (const auto& name : products) {
+    std::optional<int> id;
+    if (auto it = world.tag_ids.find(name); it != world.tag_ids.end())
+      id = it->second;
+    else
+      id = perception::trailing_number(name);
+    if (!id || *id < 0 || *id >= perception::kTag36h11Codes) {
+      diag.error({}, fmt::format("product '{}' carries no AprilTag the robot can read (tag36h11 ids 0 to {}): give "
+                                 "it an id in the world description's 'tags:' ({})",
+                                 name, perception::kTag36h11Codes - 1, world.file));
+      ok = false;
+      continue;
+    }
+    if (auto it = by_id.find(*id); it != by_id.end() && it->second != name) {
+      diag.error({}, fmt::format("products '{}' and '{}' both carry AprilTag id {}: the robot cannot tell them apart; "
+                                 "give one another id in the world description's 'tags:' ({})",
+                                 it->second, name, *id, world.file));
+      ok = false;
+      continue;
+    }
+    by_id[*id] = name;
+    tags.set(name, *id);
+  }
+  if (!ok) return std::nullopt;
+  return tags;
+}
+
+std::unique_ptr<Eyes> Eyes::create(const knowledge::World& world, const perception::TagMap& tags,
+                                   double blur_sigma_px, double noise_sigma, unsigned seed,
+                                   reasoner::Diagnostics& diag) {
   const std::string file =
       world.geometry.camera_file.empty() ? perception::default_camera_info_file() : world.geometry.camera_file;
   auto info = perception::load_camera_info(file, diag);
@@ -22,8 +56,6 @@ std::unique_ptr<Eyes> Eyes::create(const knowledge::World& world, double blur_si
   std::unique_ptr<Eyes> eyes(new Eyes());
   eyes->camera_ = *info;
   eyes->product_size_m_ = world.geometry.product_size_m;
-  perception::TagMap tags;
-  for (const auto& [name, id] : world.tag_ids) tags.set(name, id);
   perception::RenderOptions render;
   render.tags = tags;
   render.blur_sigma_px = blur_sigma_px;

@@ -43,8 +43,9 @@ class Eyes {
   /// The camera of the world's robots (world.geometry.camera_file, else the shipped head camera),
   /// its image blurred and noisy as given (perception::RenderOptions; seeded); nullptr with
   /// located errors when its camera_info file is bad or OSMesa gives no context.
-  static std::unique_ptr<Eyes> create(const knowledge::World& world, double blur_sigma_px, double noise_sigma,
-                                      unsigned seed, reasoner::Diagnostics& diag);
+  static std::unique_ptr<Eyes> create(const knowledge::World& world, const perception::TagMap& tags,
+                                      double blur_sigma_px, double noise_sigma, unsigned seed,
+                                      reasoner::Diagnostics& diag);
 
   /// Head joint values aiming `robot`'s camera at `target` from the configuration in `state`.
   perception::HeadAim aim(const world::Scene& scene, const SimTK::State& state, const world::SceneRobot& robot,
@@ -74,6 +75,11 @@ class Eyes {
   std::unique_ptr<perception::Renderer> renderer_;
   std::unique_ptr<perception::TagDetector> detector_;
 };
+
+/// The tags of a run's products: the world's `tags:` entries, else the number a name ends with.
+/// Two products with one id, or a product with none, are errors (in diag): nullopt.
+std::optional<perception::TagMap> product_tags(const knowledge::World& world, const std::vector<std::string>& products,
+                                               reasoner::Diagnostics& diag);
 
 /// Adds the sightings of `view` to `seen` (one entry per product tag).
 void accumulate(std::vector<Seen>& seen, const View& view);

@@ -78,6 +78,8 @@ def main():
         world = open(os.path.join(store, "world.yaml")).read()
         world = world.replace("tables:\n", "  wp_table_5: {x: 0.0, y: 2.0, yaw: 1.5708}\ntables:\n")
         world = world.replace("delivery_table:", "  - {name: freezer_table, kind: freezer, waypoint: wp_table_5, label: Freezer}\ndelivery_table:")
+        # peas_1 and pizza_1 would both carry tag 1: the world gives them their own.
+        world += "tags: {peas_1: 31, pizza_1: 32}\n"
         open(os.path.join(store, "world.yaml"), "w").write(world)
         with open(os.path.join(store, "products.tsv"), "a") as f:
             f.write("peas_1\tfrozen_peas\t0.75\npizza_1\tfrozen_pizza\t0.1\n")

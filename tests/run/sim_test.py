@@ -99,9 +99,33 @@ def seed(failures, restock, tmp):
     rows = open(os.path.join(outs[0], "trajectory.csv")).read().splitlines()
     if len(rows) < 100 or not rows[0].startswith("time_s\t"):
         failures.append(f"trajectory.csv has {len(rows)} lines")
-    frames = [f for f in os.listdir(os.path.join(outs[0], "frames")) if f.endswith(".png")]
-    if len(frames) != len(actions) + 2:
-        failures.append(f"{len(frames)} map frames for {len(actions)} actions (expected one per action, start and end)")
+    frames = os.listdir(os.path.join(outs[0], "frames"))
+    maps = [f for f in frames if f.startswith("map_") and f.endswith(".png")]
+    if len(maps) != len(actions) + 3:
+        failures.append(f"{len(maps)} map frames for {len(actions)} actions (expected one per action, after looking, "
+                        "at the start and the end)")
+    # Perception: the robot found the four products by looking, and every pick grasped a pose seen.
+    looking = summary["looking"]
+    seen = {g["tag"]: g for g in looking["seen"]}
+    if sorted(seen) != sorted(TABLE_II) or looking["not_seen"]:
+        failures.append(f"looking saw {sorted(seen)}, not seen {looking['not_seen']}")
+    for tag, g in seen.items():
+        if g["table"] != "stock_table" or not g["listed"] or g["error_m"] > 0.005:
+            failures.append(f"{tag} seen on {g['table']} with an error of {g['error_m']:.4f} m")
+    if not looking["frames"] or not all(os.path.isfile(os.path.join(outs[0], f)) for f in looking["frames"]):
+        failures.append(f"looking frames {looking['frames']} are not in the run folder")
+    picks = [a for a in actions if a["action"].startswith("(pick")]
+    for a in picks:
+        if not 0 <= a.get("perception_error_m", -1) < 0.005:
+            failures.append(f"{a['action']}: perception error {a.get('perception_error_m')}")
+    looks = [f for f in frames if f.startswith("look_") and f.endswith(".png")]
+    if len(looks) < len(looking["frames"]) + len(picks):
+        failures.append(f"{len(looks)} camera frames for {len(looking['frames'])} looks and {len(picks)} picks")
+    for tag in TABLE_II:
+        if not re.search(rf"sees '{tag}' at \([-\d., ]+\), \d\.\d mm from where it is", log):
+            failures.append(f"log.txt has no perceived pose of {tag} at its pick")
+        if f"the grasp of '{tag}' holds" not in log:
+            failures.append(f"log.txt does not say the grasp of {tag} held")
     svg = xml.dom.minidom.parse(os.path.join(outs[0], "gantt.svg"))
     executed = [r for r in svg.getElementsByTagName("rect") if r.getAttribute("class") == "executed"]
     if len(executed) != len(actions):
@@ -179,14 +203,62 @@ def missing(failures, restock, tmp):
         failures.append(f"exit {proc.returncode}: {proc.stderr}")
         return
     log = open(os.path.join(out, "log.txt")).read()
-    if "'april_tag_cube_8' is not on 'stock_table'" not in log:
-        failures.append("the log does not say the product was not found")
+    if "'april_tag_cube_8' is listed but not on 'stock_table'" not in log:
+        failures.append("the log does not say the product was not seen")
+    if "not seen: 'april_tag_cube_8'" not in proc.stdout or not re.search(
+            r"april_tag_cube_8 .*\(stays\)\s+listed, but not seen on the delivery table", proc.stdout):
+        failures.append(f"the output does not report april_tag_cube_8 as not seen: {proc.stdout}")
+    if json.load(open(os.path.join(out, "summary.json")))["looking"]["views"] < 10:
+        failures.append("the robot did not look around before reporting the product not seen")
     on = places(out)
     if on["april_tag_cube_8"]["table"] != "missing":
         failures.append(f"april_tag_cube_8: {on['april_tag_cube_8']['table']}")
     for tag in ("april_tag_cube_23", "april_tag_cube_15", "april_tag_cube_24"):
         if on[tag]["table"] != TABLE_II[tag]:
             failures.append(f"{tag} on {on[tag]['table']}")
+
+
+@case("an unlisted cube on the stock table: seen, reported for inspection and left there")
+def unlisted(failures, restock, tmp):
+    scenario = os.path.join(tmp, "unlisted.yaml")
+    open(scenario, "w").write("unlisted: [april_tag_cube_42]\n")
+    out = os.path.join(tmp, "unlisted-out")
+    proc = restock_run(restock, out, "--scenario", scenario)
+    if proc.returncode != 0:
+        failures.append(f"exit {proc.returncode}: {proc.stderr}")
+        return
+    if not re.search(r"april_tag_cube_42\s+stock_table\s+\d+\s.*\sno\s", proc.stdout):
+        failures.append(f"the look does not list april_tag_cube_42 as seen and unlisted: {proc.stdout}")
+    if not re.search(r"april_tag_cube_42 .*\(stays\)\s+needs inspection: tag is not in the product list",
+                     proc.stdout):
+        failures.append(f"april_tag_cube_42 is not reported for inspection: {proc.stdout}")
+    on = places(out)
+    if on["april_tag_cube_42"]["table"] != "stock_table":
+        failures.append(f"april_tag_cube_42 moved to {on['april_tag_cube_42']['table']}")
+    for tag, table in TABLE_II.items():
+        if on[tag]["table"] != table:
+            failures.append(f"{tag} on {on[tag]['table']}, expected {table}")
+
+
+@case("a narrow camera: products out of the first view are found by looking around")
+def look_around(failures, restock, tmp):
+    def narrow(world):
+        return world + "robot_model: {camera_info: narrow.yaml}\n"
+    store = store_copy(tmp, "narrow", narrow)
+    camera = open(os.path.join(ROOT, "simulator", "robots", "head_camera.yaml")).read()
+    camera = camera.replace("[525.0, 0.0, 320.0, 0.0, 525.0, 240.0", "[1600.0, 0.0, 320.0, 0.0, 1600.0, 240.0")
+    open(os.path.join(store, "narrow.yaml"), "w").write(camera)
+    out = os.path.join(tmp, "narrow-out")
+    proc = restock_run(restock, out, store=store)
+    if proc.returncode != 0:
+        failures.append(f"exit {proc.returncode}: {proc.stderr}")
+        return
+    looking = json.load(open(os.path.join(out, "summary.json")))["looking"]
+    if looking["views"] < 2 or looking["not_seen"] or len(looking["seen"]) != 4:
+        failures.append(f"{looking['views']} views, seen {[g['tag'] for g in looking['seen']]}")
+    for tag, table in TABLE_II.items():
+        if places(out)[tag]["table"] != table:
+            failures.append(f"{tag} on {places(out)[tag]['table']}, expected {table}")
 
 
 @case("bad robot and world files get a clear error and exit 1")
@@ -212,7 +284,7 @@ def main():
     restock = os.path.abspath(sys.argv[1])
     tmp = tempfile.mkdtemp(prefix="restock-sim-test-")
     try:
-        for fn in (seed, weighing, two_robots, full_table, missing, bad_files):
+        for fn in (seed, weighing, two_robots, full_table, missing, unlisted, look_around, bad_files):
             fn(restock, tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
