@@ -1,6 +1,7 @@
 add_library(restock_queries
   format.cpp
   gantt.cpp
+  look_command.cpp
   repl.cpp
   repl_command.cpp
   run_command.cpp

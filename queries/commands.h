@@ -43,6 +43,7 @@ Runner add_query_command(CLI::App& app);
 Runner add_plan_command(CLI::App& app);
 Runner add_validate_command(CLI::App& app);
 Runner add_run_command(CLI::App& app);
+Runner add_look_command(CLI::App& app);
 Runner add_repl_command(CLI::App& app);
 
 }  // namespace restock::queries

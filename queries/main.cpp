@@ -11,7 +11,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("restock ") + RESTOCK_VERSION);
   app.require_subcommand(1);
   std::vector<Runner> runners = {add_reason_command(app),   add_query_command(app), add_plan_command(app),
-                                 add_validate_command(app), add_run_command(app),   add_repl_command(app)};
+                                 add_validate_command(app), add_run_command(app),   add_look_command(app),
+                                 add_repl_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

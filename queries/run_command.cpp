@@ -4,7 +4,8 @@
 //
 // The run folder (--out, default runs/<timestamp>/, never overwritten) holds problem.pddl,
 // domain.pddl, plan.txt, summary.json and gantt.svg; a simulated run adds log.txt,
-// trajectory.csv, final_state.json and frames/ (a top-down map after each action).
+// trajectory.csv, final_state.json and frames/ (a top-down map after each action, the head
+// camera's annotated frame at each look, camera.avi of the head camera over the run).
 #include <algorithm>
 #include <chrono>
 #include <ctime>
@@ -41,6 +42,7 @@ struct RunOptions {
   std::string store, out, style = "clean", scenario, integrator = "semi-explicit-euler2";
   double time_limit = 10;
   bool quiet = false, simulate = true, maps = true, frames = true;
+  double video_fps = 2;
   int max_replans = 3;
 };
 
@@ -194,6 +196,7 @@ std::unique_ptr<simulator::dispatch::Simulation> open_stage(knowledge::Store& st
   eo.run_dir = dir.string();
   eo.maps = o.maps;
   eo.frames = o.frames;
+  eo.video_fps = o.video_fps;
   eo.max_replans = o.max_replans;
   eo.plan_time_limit_s = o.time_limit;
   eo.integrator = o.integrator;
@@ -228,8 +231,7 @@ std::optional<simulator::dispatch::Survey> look_stage(simulator::dispatch::Simul
 
 /// Stage 5: the plan carried out by the simulated robot; the final state printed.
 std::optional<simulator::dispatch::ExecutionResult> execute_stage(simulator::dispatch::Simulation& sim,
-                                                                  const Planned& planned,
-                                                                  reasoner::Diagnostics& diag) {
+                                                                  const Planned& planned, reasoner::Diagnostics& diag) {
   std::cout << "\nExecution (simulated):\n";
   auto executed = sim.run(planned.solution.plan, diag);
   std::cerr << diag.format_all();
@@ -382,9 +384,10 @@ bool report_stage(knowledge::Store& store, const Placements& placements, const P
                         {"error_m", g.error_m}});
       nlohmann::json frames = nlohmann::json::array();
       for (const auto& f : survey->frames) frames.push_back(fs::path(f).lexically_relative(dir).string());
-      summary["looking"] = {{"robot", survey->robot}, {"table", survey->table}, {"waypoint", survey->waypoint},
-                            {"views", survey->views}, {"seconds", survey->seconds}, {"seen", seen},
-                            {"not_seen", survey->not_seen}, {"facts", survey->facts}, {"frames", frames}};
+      summary["looking"] = {
+          {"robot", survey->robot},       {"table", survey->table},     {"waypoint", survey->waypoint},
+          {"views", survey->views},       {"seconds", survey->seconds}, {"seen", seen},
+          {"not_seen", survey->not_seen}, {"facts", survey->facts},     {"frames", frames}};
     }
     for (const char* f : {"log.txt", "trajectory.csv", "final_state.json", "frames/"}) files.push_back(f);
   }
@@ -475,6 +478,10 @@ Runner add_run_command(CLI::App& app) {
       "--no-maps", [o](std::int64_t) { o->maps = false; }, "No map PNG after each action");
   cmd->add_flag(
       "--no-frames", [o](std::int64_t) { o->frames = false; }, "No head camera PNG at each look");
+  cmd->add_option("--video-fps", o->video_fps,
+                  "frames/camera.avi: the head camera's frames per simulated second (0: no video)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("-q,--quiet", o->quiet, "No progress line per action");
   return [cmd, o]() -> int {
     if (!cmd->parsed()) return -1;

@@ -25,6 +25,7 @@ endif()
 
 # Every .cpp under the stage folders.
 file(GLOB_RECURSE SIMULATOR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
+list(FILTER SIMULATOR_SOURCES EXCLUDE REGEX "_plugin\\.cpp$")
 add_library(restock_simulator ${SIMULATOR_SOURCES})
 target_include_directories(restock_simulator PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(restock_simulator
@@ -37,3 +38,12 @@ target_link_libraries(restock_simulator PUBLIC ${OpenCV_LIBS} PRIVATE apriltag::
 # A binary records only the shared libraries it calls into, so commands that never render do not
 # load OSMesa (and its LLVM) at start.
 target_link_options(restock_simulator INTERFACE -Wl,--as-needed)
+
+# camera.avi is written by OpenCV's VideoWriter in a module of its own, loaded by the run that
+# writes a video: Debian's videoio brings some 240 shared libraries, which no other command loads.
+find_package(OpenCV REQUIRED COMPONENTS core videoio)
+add_library(restock_video MODULE report/video_plugin.cpp)
+target_link_libraries(restock_video PRIVATE opencv_core opencv_videoio restock_warnings)
+add_dependencies(restock_simulator restock_video)
+target_compile_definitions(restock_simulator PRIVATE RESTOCK_VIDEO_PLUGIN="$<TARGET_FILE:restock_video>")
+target_link_libraries(restock_simulator PRIVATE ${CMAKE_DL_LIBS})

@@ -21,10 +21,11 @@ endif()
 file(GLOB SIMULATOR_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/simulator/*_test.cpp)
 if(SIMULATOR_TEST_SOURCES)
   add_executable(simulator_tests ${SIMULATOR_TEST_SOURCES})
-  # The tests read back the images they write (the library itself writes PNGs with libpng).
-  find_package(OpenCV REQUIRED COMPONENTS imgcodecs)
-  target_link_libraries(simulator_tests PRIVATE restock_simulator opencv_imgcodecs GTest::gtest GTest::gtest_main
-                                                restock_warnings)
+  # The tests read back the images and videos they write (the library itself writes PNGs with
+  # libpng and videos through its plugin).
+  find_package(OpenCV REQUIRED COMPONENTS imgcodecs videoio)
+  target_link_libraries(simulator_tests PRIVATE restock_simulator opencv_imgcodecs opencv_videoio GTest::gtest
+                                                GTest::gtest_main restock_warnings)
   target_compile_definitions(simulator_tests PRIVATE RESTOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(simulator_tests DISCOVERY_TIMEOUT 120)
 endif()

@@ -22,6 +22,7 @@
 #include "simulator/dispatch/eyes.h"
 #include "simulator/model/kinematics.h"
 #include "simulator/report/map.h"
+#include "simulator/report/video.h"
 #include "simulator/world/scene.h"
 
 namespace restock::simulator::dispatch {
@@ -54,8 +55,9 @@ std::optional<Scenario> load_scenario(const std::string& path, reasoner::Diagnos
   }
   if (doc.IsNull()) return s;
   if (!doc.IsMap()) {
-    diag.error(at(doc), "a scenario is a map {true_mass_kg, missing, unlisted, weighing_noise_kg, camera_blur_px, "
-                        "camera_noise, seed}");
+    diag.error(at(doc),
+               "a scenario is a map {true_mass_kg, missing, unlisted, weighing_noise_kg, camera_blur_px, "
+               "camera_noise, seed}");
     return std::nullopt;
   }
   bool ok = true;
@@ -191,6 +193,8 @@ class Executor {
 
   bool set_up();
   std::optional<Survey> survey();
+  std::optional<std::vector<Sighting>> snapshot(const std::string& waypoint, const std::string& table,
+                                                const std::string& png);
   std::optional<ExecutionResult> run(const planner::Plan& plan);
   void set_diagnostics(reasoner::Diagnostics& diag) { diag_ = &diag; }
   const std::string& integrator_name() const { return options_.integrator; }
@@ -227,6 +231,9 @@ class Executor {
   void wait(double seconds);
   /// Whether a point is a product's centre standing on a table's top.
   bool on_top(const knowledge::Table& table, const Vec3& p) const;
+  /// A product seen, as the knowledge base is told it: the table it stands on and its nearest slot
+  /// (and, for the log, how far it is from where the simulation has it).
+  Sighting sighting(const Seen& seen);
   /// Drives `robot`'s base from where it stands to `to` (simulated; the knowledge base is not told).
   void drive(std::size_t robot, const control::PlanarPose& to);
   control::PlanarPose base_pose(std::size_t robot) const;
@@ -244,6 +251,9 @@ class Executor {
   void replan_needed(const std::string& reason);
   bool replan();
   void record_trajectory();
+  /// The first robot's head camera into camera.avi when a frame is due (and `frame`, when given,
+  /// as the next frame: a look's annotated view).
+  void record_video(const cv::Mat* frame = nullptr);
   void write_map(const std::string& caption);
   void log(const std::string& line);
   std::size_t robot_index(const std::string& name) const;
@@ -256,6 +266,8 @@ class Executor {
   std::mt19937 rng_;
   std::unique_ptr<Eyes> eyes_;
   int frame_count_ = 0;
+  std::unique_ptr<report::VideoWriter> video_;
+  double next_video_s_ = 0;
 
   std::vector<world::ProductSpec> specs_;
   std::unique_ptr<world::Scene> scene_;
@@ -357,8 +369,8 @@ bool Executor::set_up() {
     if (holds("delivery_overflow(" + dl_symbol(row[0]) + ")")) {
       auto cap = answers("table_capacity(" + dl_symbol(row[1]) + ", N)");
       diag_->error({}, fmt::format("{} products were delivered, but the delivery table '{}' has {} slots: make it "
-                                  "larger in the world description",
-                                  on.size(), row[1], cap.empty() ? "0" : cap[0][0]));
+                                   "larger in the world description",
+                                   on.size(), row[1], cap.empty() ? "0" : cap[0][0]));
       return false;
     }
     if (scenario_.missing.count(row[0])) continue;
@@ -381,8 +393,8 @@ bool Executor::set_up() {
         return false;
       }
       if (slot >= capacity) {
-        diag_->error({}, fmt::format("scenario: no slot left on '{}' for unlisted product '{}' ({} slots)",
-                                     table->name, tag, capacity));
+        diag_->error({}, fmt::format("scenario: no slot left on '{}' for unlisted product '{}' ({} slots)", table->name,
+                                     tag, capacity));
         return false;
       }
       specs_.push_back(world::ProductSpec{tag, 0.5, slot_pose(*table, slot++)});
@@ -463,7 +475,15 @@ bool Executor::set_up() {
     }
     for (const auto& p : scene_->products()) header += fmt::format("\t{0}_x\t{0}_y\t{0}_z\t{0}_yaw", p.tag);
     trajectory_ << header << "\n";
-    if (options_.maps) fs::create_directories(fs::path(options_.run_dir) / "frames");
+    if (options_.maps || options_.frames || options_.video_fps > 0)
+      fs::create_directories(fs::path(options_.run_dir) / "frames");
+    if (options_.video_fps > 0) {
+      std::string why;
+      const auto& camera = eyes_->camera();
+      video_ = report::VideoWriter::open((fs::path(options_.run_dir) / "frames" / "camera.avi").string(),
+                                         options_.video_fps, camera.width, camera.height, why);
+      if (!video_) diag_->warning({}, "no camera.avi: " + why);
+    }
   }
   return true;
 }
@@ -544,8 +564,8 @@ bool Executor::check_reach() {
                  : hi) = mid;
           }
           diag_->error({}, fmt::format("table '{}': its farthest slot is {:.2f} m from waypoint '{}', beyond the "
-                                      "arm's reach of {:.2f} m at the table's height ({:.2f} m)",
-                                      table.name, farthest, table.waypoint, lo, table.height_m));
+                                       "arm's reach of {:.2f} m at the table's height ({:.2f} m)",
+                                       table.name, farthest, table.waypoint, lo, table.height_m));
           ok = false;
         }
       }
@@ -631,14 +651,14 @@ void Executor::wait(double seconds) {
     step_to(std::min(end, integrator_->getTime() + options_.control_period_s));
     sleep_resting_products();
     record_trajectory();
+    record_video();
   }
 }
 
 void Executor::drive(std::size_t robot, const control::PlanarPose& to) {
   const auto& g = store_.world().geometry;
-  const double duration = controllers_->targets(robot).base.move(integrator_->getTime(), base_pose(robot), to,
-                                                                 g.base_speed_mps, g.base_acceleration_mps2,
-                                                                 g.base_turn_rate_radps);
+  const double duration = controllers_->targets(robot).base.move(
+      integrator_->getTime(), base_pose(robot), to, g.base_speed_mps, g.base_acceleration_mps2, g.base_turn_rate_radps);
   reinitialize();
   wait(duration);
 }
@@ -667,7 +687,9 @@ std::string Executor::save_frame(const View& view, const std::string& caption) {
   fs::path file = fs::path(options_.run_dir) / "frames" / fmt::format("look_{:03d}.png", ++frame_count_);
   std::error_code ec;
   fs::create_directories(file.parent_path(), ec);
-  if (!report::write_png(file.string(), eyes_->annotate(view, caption))) return "";
+  const cv::Mat annotated = eyes_->annotate(view, caption);
+  record_video(&annotated);
+  if (!report::write_png(file.string(), annotated)) return "";
   return file.string();
 }
 
@@ -676,6 +698,56 @@ bool Executor::on_top(const knowledge::Table& table, const Vec3& p) const {
   const double half = store_.world().geometry.product_size_m / 2;
   return std::abs(local[0]) <= table.depth_m / 2 && std::abs(local[1]) <= table.width_m / 2 &&
          std::abs(local[2] - half) < 0.02;
+}
+
+Sighting Executor::sighting(const Seen& s) {
+  const auto& world = store_.world();
+  Sighting g;
+  g.tag = s.tag;
+  const Vec3 p = s.pose_ground_product.p();
+  g.x_m = p[0], g.y_m = p[1], g.z_m = p[2], g.yaw_rad = yaw_of(s.pose_ground_product.R());
+  g.listed = listed_mass_.count(s.tag) > 0;
+  if (const world::SceneProduct* body = scene_->product(s.tag))
+    g.error_m = (p - scene_->pose_ground_product(integrator_->getState(), *body).p()).norm();
+  for (const auto& t : world.tables)
+    if (on_top(t, p)) g.table = t.name;
+  if (!g.table.empty()) {
+    double best = 1e9;
+    for (const auto& row : answers("slot(" + dl_symbol(g.table) + ", S, X, Y)")) {
+      const double d = (slot_pose(*world.table(g.table), std::stoi(row[0])).p() - p).norm();
+      if (d < best) best = d, g.slot = std::stoi(row[0]);
+    }
+  }
+  return g;
+}
+
+std::optional<std::vector<Sighting>> Executor::snapshot(const std::string& waypoint, const std::string& table_name,
+                                                        const std::string& png) {
+  const auto& world = store_.world();
+  const knowledge::Waypoint* wp = world.waypoint(waypoint);
+  const knowledge::Table* table = world.table(table_name);
+  if (!wp) diag_->error({}, "unknown waypoint '" + waypoint + "'");
+  if (!table) diag_->error({}, "unknown table '" + table_name + "'");
+  if (!wp || !table) return std::nullopt;
+  const auto& robot = scene_->robots().front();
+  State state = integrator_->getState();
+  const SimTK::MobilizedBody& base = scene_->matter.getMobilizedBody(robot.model.joints[robot.base_joint].body);
+  base.setOneQ(state, 0, wp->yaw_rad);
+  base.setOneQ(state, 1, wp->x_m);
+  base.setOneQ(state, 2, wp->y_m);
+  scene_->system.realize(state, SimTK::Stage::Position);
+  const Vec3 aim = eyes_->table_aims(*table).front();
+  View view = eyes_->glance(*scene_, state, robot, aim);
+  std::vector<Seen> seen;
+  accumulate(seen, view);
+  std::vector<Sighting> out;
+  for (const auto& s : seen) out.push_back(sighting(s));
+  if (!report::write_png(png, eyes_->annotate(view, fmt::format("{} at '{}' looks at '{}': {} tags", robot.name,
+                                                                waypoint, table_name, view.detections.size())))) {
+    diag_->error({}, "cannot write '" + png + "'");
+    return std::nullopt;
+  }
+  return out;
 }
 
 std::optional<Survey> Executor::survey() {
@@ -702,8 +774,8 @@ std::optional<Survey> Executor::survey() {
     tell("robot_left_start", {dl_symbol(rname)}, true, changes);
     tell("robot_position", {dl_symbol(rname), dl_symbol(table->waypoint)}, true, changes);
     evaluate();
-    log(fmt::format("{}: drove from '{}' to '{}' to look at '{}'", rname, at.empty() ? "?" : at[0][0],
-                    table->waypoint, table->name));
+    log(fmt::format("{}: drove from '{}' to '{}' to look at '{}'", rname, at.empty() ? "?" : at[0][0], table->waypoint,
+                    table->name));
   }
   // What the knowledge base expects there; the robot looks until it has seen all of it or has
   // looked everywhere: the top's centre, its quarters, then the same from a step to each side.
@@ -739,23 +811,9 @@ std::optional<Survey> Executor::survey() {
   }
   if (stepped_aside) drive(r, control::PlanarPose{wp->x_m, wp->y_m, wp->yaw_rad});
   // What was seen becomes knowledge: each product where it stands (the nearest slot of its table).
-  const State& state = integrator_->getState();
   for (const auto& s : seen) {
-    Sighting g;
-    g.tag = s.tag;
-    const Vec3 p = s.pose_ground_product.p();
-    g.x_m = p[0], g.y_m = p[1], g.z_m = p[2], g.yaw_rad = yaw_of(s.pose_ground_product.R());
-    g.listed = listed_mass_.count(s.tag) > 0;
-    if (const world::SceneProduct* body = scene_->product(s.tag))
-      g.error_m = (p - scene_->pose_ground_product(state, *body).p()).norm();
-    for (const auto& t : world.tables)
-      if (on_top(t, p)) g.table = t.name;
+    Sighting g = sighting(s);
     if (!g.table.empty()) {
-      double best = 1e9;
-      for (const auto& row : answers("slot(" + dl_symbol(g.table) + ", S, X, Y)")) {
-        const double d = (slot_pose(*world.table(g.table), std::stoi(row[0])).p() - p).norm();
-        if (d < best) best = d, g.slot = std::stoi(row[0]);
-      }
       tell("seen",
            {dl_symbol(g.tag), dl_symbol(g.table), std::to_string(g.slot), real(g.x_m), real(g.y_m), real(g.z_m),
             real(g.yaw_rad)},
@@ -805,7 +863,7 @@ bool Executor::plan_pick(std::size_t robot) {
       ++views;
       if (keep)
         save_frame(v, fmt::format("t = {:.2f} s: {} looks around '{}' for '{}'", integrator_->getTime(), rname, a.table,
-                                a.product));
+                                  a.product));
       if ((perceived = find(v))) break;
     }
   }
@@ -817,8 +875,7 @@ bool Executor::plan_pick(std::size_t robot) {
     return true;
   }
   if (!perceived) {
-    log(fmt::format("{}: '{}' is not in view on '{}' ({} views, {} looks)", rname, a.product, a.table, views,
-                    a.looks));
+    log(fmt::format("{}: '{}' is not in view on '{}' ({} views, {} looks)", rname, a.product, a.table, views, a.looks));
     tell("found_missing", {dl_symbol(a.product)}, true, changes);
     evaluate();
     replan_needed("'" + a.product + "' is not on '" + a.table + "' where the knowledge base has it");
@@ -1215,6 +1272,18 @@ void Executor::record_trajectory() {
   trajectory_ << row << "\n";
 }
 
+void Executor::record_video(const cv::Mat* frame) {
+  if (!video_) return;
+  if (frame) {
+    video_->write(*frame);
+    return;
+  }
+  const double now = integrator_->getTime();
+  if (now + 1e-9 < next_video_s_) return;
+  next_video_s_ = now + 1.0 / options_.video_fps;
+  video_->write(eyes_->frame(*scene_, integrator_->getState(), scene_->robots().front()));
+}
+
 void Executor::write_map(const std::string& caption) {
   if (options_.run_dir.empty() || !options_.maps) return;
   std::map<std::string, std::string> kind_of;  // product -> kind of its goal table
@@ -1297,6 +1366,7 @@ std::optional<ExecutionResult> Executor::run(const planner::Plan& plan) {
     }
     sleep_resting_products();
     record_trajectory();
+    record_video();
   }
   // Let what was just released settle, then read off where everything is.
   double settle_until = integrator_->getTime() + 0.5;
@@ -1304,6 +1374,7 @@ std::optional<ExecutionResult> Executor::run(const planner::Plan& plan) {
     step_to(integrator_->getTime() + dt);
     sleep_resting_products();
     record_trajectory();
+    record_video();
   }
   const State& state = integrator_->getState();
   std::set<SimTK::MobilizedBodyIndex> held;
@@ -1377,6 +1448,12 @@ Simulation::~Simulation() = default;
 std::optional<Survey> Simulation::survey(reasoner::Diagnostics& diag) {
   impl_->set_diagnostics(diag);
   return guarded(impl_->integrator_name(), diag, [&] { return impl_->survey(); });
+}
+
+std::optional<std::vector<Sighting>> Simulation::snapshot(const std::string& waypoint, const std::string& table,
+                                                          const std::string& png, reasoner::Diagnostics& diag) {
+  impl_->set_diagnostics(diag);
+  return guarded(impl_->integrator_name(), diag, [&] { return impl_->snapshot(waypoint, table, png); });
 }
 
 std::optional<ExecutionResult> Simulation::run(const planner::Plan& plan, reasoner::Diagnostics& diag) {

@@ -45,10 +45,11 @@ struct ExecuteOptions {
   // the fastest of Simbody's integrators on this scene at the same tool and weighing accuracy
   // (tests/benchmarks/sim/run.py); also rk-merson, rk3, rk-feldberg, verlet, cpodes.
   std::string integrator = "semi-explicit-euler2";
-  double accuracy = 1e-3;                            // the integrator's relative accuracy
-  std::string run_dir;                               // where trajectory.csv, log.txt and frames/ go ("" : nowhere)
-  bool maps = true;                                  // a top-down map PNG after each action
-  bool frames = true;                                // the head camera's frame at each look, annotated (PNG)
+  double accuracy = 1e-3;  // the integrator's relative accuracy
+  std::string run_dir;     // where trajectory.csv, log.txt and frames/ go ("" : nowhere)
+  bool maps = true;        // a top-down map PNG after each action
+  bool frames = true;      // the head camera's frame at each look, annotated (PNG)
+  double video_fps = 2;    // frames/camera.avi: the first robot's head camera, frames per simulated second (0: none)
   std::function<void(const std::string&)> progress;  // one line per action
 };
 
@@ -122,6 +123,13 @@ class Simulation {
   /// elsewhere; looking around when a listed product is not in the first view) and tells the
   /// knowledge base what it saw (seen/7, surveyed/1). Plan after it.
   std::optional<Survey> survey(reasoner::Diagnostics& diag);
+
+  /// One view of the first robot's head camera, the robot put at `waypoint` (the knowledge base
+  /// is not told) with its head aimed at the centre of `table`'s top: the frame with its
+  /// detections drawn is written to `png`; what it saw is returned (nullopt: an unknown name, in
+  /// diag, or the file could not be written). For authoring worlds: `restock look`.
+  std::optional<std::vector<Sighting>> snapshot(const std::string& waypoint, const std::string& table,
+                                                const std::string& png, reasoner::Diagnostics& diag);
 
   /// Runs `plan` (for the store's current goals), from the simulation's present time.
   std::optional<ExecutionResult> run(const planner::Plan& plan, reasoner::Diagnostics& diag);

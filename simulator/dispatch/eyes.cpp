@@ -46,9 +46,8 @@ std::optional<perception::TagMap> product_tags(const knowledge::World& world, co
   return tags;
 }
 
-std::unique_ptr<Eyes> Eyes::create(const knowledge::World& world, const perception::TagMap& tags,
-                                   double blur_sigma_px, double noise_sigma, unsigned seed,
-                                   reasoner::Diagnostics& diag) {
+std::unique_ptr<Eyes> Eyes::create(const knowledge::World& world, const perception::TagMap& tags, double blur_sigma_px,
+                                   double noise_sigma, unsigned seed, reasoner::Diagnostics& diag) {
   const std::string file =
       world.geometry.camera_file.empty() ? perception::default_camera_info_file() : world.geometry.camera_file;
   auto info = perception::load_camera_info(file, diag);
@@ -83,6 +82,10 @@ View Eyes::look(const world::Scene& scene, const SimTK::State& state, const worl
   v.detections = detector_->detect(v.image, v.pose_ground_camera);
   v.products = perception::products_seen(v.detections);
   return v;
+}
+
+cv::Mat Eyes::frame(const world::Scene& scene, const SimTK::State& state, const world::SceneRobot& robot) {
+  return renderer_->render(scene, state, perception::pose_ground_camera(scene, state, robot).value_or(Transform()));
 }
 
 View Eyes::glance(const world::Scene& scene, const SimTK::State& state, const world::SceneRobot& robot,

@@ -53,6 +53,8 @@ class Eyes {
   /// What `robot`'s camera sees in `state` (realized to Position), aimed at `target`.
   View look(const world::Scene& scene, const SimTK::State& state, const world::SceneRobot& robot,
             const SimTK::Vec3& target);
+  /// The camera's frame only (no detection), as the head stands in `state`.
+  cv::Mat frame(const world::Scene& scene, const SimTK::State& state, const world::SceneRobot& robot);
   /// The same, with the head set to aim at `target` first (in a copy of `state`): the frame the
   /// camera gives once the head has turned.
   View glance(const world::Scene& scene, const SimTK::State& state, const world::SceneRobot& robot,

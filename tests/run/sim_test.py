@@ -118,6 +118,9 @@ def seed(failures, restock, tmp):
     for a in picks:
         if not 0 <= a.get("perception_error_m", -1) < 0.005:
             failures.append(f"{a['action']}: perception error {a.get('perception_error_m')}")
+    video = os.path.join(outs[0], "frames", "camera.avi")
+    if not os.path.isfile(video) or open(video, "rb").read(4) != b"RIFF" or os.path.getsize(video) < 100000:
+        failures.append("frames/camera.avi is not an AVI of the run")
     looks = [f for f in frames if f.startswith("look_") and f.endswith(".png")]
     if len(looks) < len(looking["frames"]) + len(picks):
         failures.append(f"{len(looks)} camera frames for {len(looking['frames'])} looks and {len(picks)} picks")
@@ -261,6 +264,23 @@ def look_around(failures, restock, tmp):
             failures.append(f"{tag} on {places(out)[tag]['table']}, expected {table}")
 
 
+@case("restock look: one annotated view from a waypoint, the products seen listed")
+def look(failures, restock, tmp):
+    png = os.path.join(tmp, "look.png")
+    proc = subprocess.run([restock, "look", "--out", png], capture_output=True, text=True, timeout=120)
+    if proc.returncode != 0:
+        failures.append(f"exit {proc.returncode}: {proc.stderr}")
+        return
+    if not os.path.isfile(png) or open(png, "rb").read(8) != b"\x89PNG\r\n\x1a\n":
+        failures.append("no PNG written")
+    for tag in TABLE_II:
+        if not re.search(rf"^\s+{tag}\s+stock_table\s+\d\s.*\syes\s+\d\.\d\s*$", proc.stdout, re.M):
+            failures.append(f"{tag} not listed as seen on the stock table: {proc.stdout}")
+    proc = subprocess.run([restock, "look", "--waypoint", "nowhere", "--out", png], capture_output=True, text=True)
+    if proc.returncode != 2 or "unknown waypoint 'nowhere'" not in proc.stderr:
+        failures.append(f"unknown waypoint: exit {proc.returncode}: {proc.stderr}")
+
+
 @case("bad robot and world files get a clear error and exit 1")
 def bad_files(failures, restock, tmp):
     store = store_copy(tmp, "badrobot", lambda w: w + "robot_model: {file: no_such_robot.urdf}\n")
@@ -284,7 +304,8 @@ def main():
     restock = os.path.abspath(sys.argv[1])
     tmp = tempfile.mkdtemp(prefix="restock-sim-test-")
     try:
-        for fn in (seed, weighing, two_robots, full_table, missing, unlisted, look_around, bad_files):
+        for fn in (seed, weighing, two_robots, full_table, missing, unlisted, look_around, look,
+                   bad_files):
             fn(restock, tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
