@@ -76,3 +76,11 @@ option(RESTOCK_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 if(RESTOCK_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+# The perception benchmark (not a test: tests/benchmarks/perception/run.py runs it).
+if(SIMULATOR_TEST_SOURCES)
+  find_package(nlohmann_json REQUIRED)
+  add_executable(perception_bench benchmarks/perception/perception_bench.cpp)
+  target_link_libraries(perception_bench PRIVATE restock_simulator nlohmann_json::nlohmann_json restock_warnings)
+  target_compile_definitions(perception_bench PRIVATE RESTOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
