@@ -52,14 +52,13 @@ double cpu_ms() {
   return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
 }
 
-/// The default store's four deliveries on the stock table, in tag order along the second row of
-/// slots (x -0.05 in the top's frame, y -0.35 .. -0.05; rules/slots.dl puts deliveries on the
-/// first row, x -0.15, but from the waypoint the head's own pan stage hides the bottom 40% of
-/// the image, everything more than ~41 degrees below the horizontal, and with it the lower half
-/// of the first row's cubes), one turned, and a fifth product on the refrigerator table, out of
-/// the stock table's view. The robot stands at the stock table's waypoint with its arm folded
-/// back and down, out of the head camera's view (the home pose's forearm and gripper hide the
-/// right half of the table).
+/// The default store's four deliveries on the stock table, in tag order along the first row of
+/// slots, where rules/slots.dl puts deliveries (x -0.15 in the top's frame, y -0.35 .. -0.05:
+/// the row nearest the robot, seen some 45 degrees below the horizontal, which the head's pan
+/// stage must not hide), one turned, and a fifth product on the refrigerator table, out of the
+/// stock table's view. The robot stands at the stock table's waypoint with its arm stowed
+/// (model::arm_stow_q), out of the head camera's view (the home pose's forearm and gripper hide
+/// the right half of the table).
 struct Store {
   knowledge::World world = default_world();
   std::vector<world::ProductSpec> specs;
@@ -73,10 +72,10 @@ struct Store {
     auto on = [&](const knowledge::Table& t, double x, double y, double yaw) {
       return world::Scene::pose_ground_table_top(t) * Transform(Rotation(yaw, SimTK::ZAxis), Vec3(x, y, half));
     };
-    specs = {{"april_tag_cube_15", 1.0, on(stock, -0.05, -0.35, 0)},
-             {"april_tag_cube_23", 0.1, on(stock, -0.05, -0.25, 0)},
-             {"april_tag_cube_24", 0.5, on(stock, -0.05, -0.15, 0.3)},
-             {"april_tag_cube_8", 0.5, on(stock, -0.05, -0.05, 0)},
+    specs = {{"april_tag_cube_15", 1.0, on(stock, -0.15, -0.35, 0)},
+             {"april_tag_cube_23", 0.1, on(stock, -0.15, -0.25, 0)},
+             {"april_tag_cube_24", 0.5, on(stock, -0.15, -0.15, 0.3)},
+             {"april_tag_cube_8", 0.5, on(stock, -0.15, -0.05, 0)},
              {"april_tag_cube_42", 0.5, on(*world.table("refrigerator_table"), 0, 0, 0)}};
     for (auto& r : world.robots) r.start = stock.waypoint;
     reasoner::Diagnostics diag;
@@ -84,9 +83,9 @@ struct Store {
     EXPECT_TRUE(scene) << diag.format_all();
     state = scene->initial_state(specs);
     robot = &scene->robots()[0];
-    const std::vector<double> folded = {0, -2.0, 2.8, 0, SimTK::Pi - 1.3, 0};
-    for (std::size_t i = 0; i < folded.size(); ++i)
-      model::set_joint_q(scene->matter, state, robot->model.joints[robot->arm_joints[i]], folded[i]);
+    const std::vector<double> stowed = model::arm_stow_q();
+    for (std::size_t i = 0; i < stowed.size(); ++i)
+      model::set_joint_q(scene->matter, state, robot->model.joints[robot->arm_joints[i]], stowed[i]);
     scene->system.realize(state, SimTK::Stage::Position);
   }
   Transform truth(const std::string& tag) const { return scene->pose_ground_product(state, *scene->product(tag)); }
@@ -166,7 +165,7 @@ TEST(Perception, HeadCameraAtTheStockTableSeesEveryDeliveryWithinACentimetre) {
   auto renderer = perception::Renderer::create(camera, diag);
   ASSERT_TRUE(renderer) << diag.format_all();
   perception::TagDetector detector(camera, perception::detector_options(store.world));
-  const Transform X = store.aim(store.table_point(-0.05, -0.2));
+  const Transform X = store.aim(store.table_point(-0.15, -0.2));
 
   double c0 = cpu_ms();
   cv::Mat image = renderer->render(*store.scene, store.state, X);
@@ -216,7 +215,7 @@ TEST(Perception, OverheadViewsFromHalfAMetreToOneAndAHalf) {
   auto renderer = perception::Renderer::create(camera, diag);
   ASSERT_TRUE(renderer) << diag.format_all();
   perception::TagDetector detector(camera, perception::detector_options(store.world));
-  const Vec3 centre = store.table_point(-0.05, -0.2) + Vec3(0, 0, store.world.geometry.product_size_m);
+  const Vec3 centre = store.table_point(-0.15, -0.2) + Vec3(0, 0, store.world.geometry.product_size_m);
   // At 1.5 m a 45 mm tag is 16 pixels wide: too small for quads at decimate 1.5.
   perception::DetectorOptions full = perception::detector_options(store.world);
   full.decimate = 1;
@@ -269,7 +268,7 @@ TEST(Perception, NoiseAndBlurAreSeededAndTagsSurviveThem) {
   reasoner::Diagnostics diag;
   auto a = perception::Renderer::create(camera, diag, options), b = perception::Renderer::create(camera, diag, options);
   ASSERT_TRUE(a && b) << diag.format_all();
-  const Transform X = store.aim(store.table_point(-0.05, -0.2));
+  const Transform X = store.aim(store.table_point(-0.15, -0.2));
   const cv::Mat image = a->render(*store.scene, store.state, X);
   EXPECT_EQ(cv::norm(image, b->render(*store.scene, store.state, X), cv::NORM_INF), 0) << "same seed, same image";
   EXPECT_GT(cv::norm(image, a->render(*store.scene, store.state, X), cv::NORM_INF), 0) << "fresh noise per frame";
@@ -288,7 +287,7 @@ TEST(Perception, LensDistortionIsRenderedAndUndoneByTheDetector) {
   auto distorted = perception::Renderer::create(camera, diag);
   auto pinhole = perception::Renderer::create(head_camera(), diag);
   ASSERT_TRUE(distorted && pinhole) << diag.format_all();
-  const Transform X = store.aim(store.table_point(-0.05, -0.2));
+  const Transform X = store.aim(store.table_point(-0.15, -0.2));
   const cv::Mat image = distorted->render(*store.scene, store.state, X);
   EXPECT_GT(cv::norm(image, pinhole->render(*store.scene, store.state, X), cv::NORM_L1) / image.total(), 3.0);
   perception::TagDetector detector(camera, perception::detector_options(store.world));
