@@ -71,6 +71,16 @@ std::optional<Scenario> load_scenario(const std::string& path, reasoner::Diagnos
     ok = false;
     return false;
   };
+  auto real_number = [&](const YAML::Node& n, const std::string& what, double& out) {
+    try {
+      out = n.as<double>();
+      if (std::isfinite(out)) return true;
+    } catch (const YAML::Exception&) {
+    }
+    diag.error(at(n), what + " must be a number");
+    ok = false;
+    return false;
+  };
   for (const auto& kv : doc) {
     std::string key = kv.first.as<std::string>();
     const YAML::Node& v = kv.second;
@@ -104,6 +114,38 @@ std::optional<Scenario> load_scenario(const std::string& path, reasoner::Diagnos
         continue;
       }
       for (const auto& tag : v) s.unlisted.push_back(tag.as<std::string>());
+    } else if (key == "obstacles") {
+      if (!v.IsSequence()) {
+        diag.error(at(v), "'obstacles' must be a list of {table, x, y, yaw, size: [depth, width, height]}");
+        ok = false;
+        continue;
+      }
+      for (const auto& o : v) {
+        Scenario::Obstacle box;
+        bool good = o.IsMap() && o["table"] && o["size"] && o["size"].IsSequence() && o["size"].size() == 3;
+        if (good) {
+          box.table = o["table"].as<std::string>();
+          for (const auto& kv : o) {
+            const std::string k = kv.first.as<std::string>();
+            if (k == "x")
+              good = real_number(kv.second, "an obstacle's 'x'", box.x_m) && good;
+            else if (k == "y")
+              good = real_number(kv.second, "an obstacle's 'y'", box.y_m) && good;
+            else if (k == "yaw")
+              good = real_number(kv.second, "an obstacle's 'yaw'", box.yaw_rad) && good;
+            else if (k != "table" && k != "size") {
+              diag.error(at(kv.first), "unknown key '" + k + "' of an obstacle (expected table, x, y, yaw, size)");
+              good = ok = false;
+            }
+          }
+          double* size[3] = {&box.depth_m, &box.width_m, &box.height_m};
+          for (std::size_t i = 0; i < 3; ++i) good = number(o["size"][i], "an obstacle's size", *size[i]) && good;
+        } else {
+          diag.error(at(o), "an obstacle is {table, x, y, yaw, size: [depth, width, height]} (metres, radians)");
+          ok = false;
+        }
+        if (good) s.obstacles.push_back(box);
+      }
     } else if (key == "weighing_noise_kg") {
       number(v, "'weighing_noise_kg'", s.weighing_noise_kg);
     } else if (key == "camera_blur_px") {
@@ -131,8 +173,9 @@ std::string real(double v) { return fmt::format("{:.6g}", v); }
 // A look: the head turns in this time (its joints are fast; the camera is light), then the frame
 // is taken. A pick's look is its first part, within the approach's time.
 constexpr double kLookSeconds = 0.5;
-// Looking around a table: a step of the base to each side, along the table's width.
-constexpr double kStepAsideM = 0.3;
+// Looking around a table: a step of the base to each side, along the table's width (half a metre:
+// enough to see past a board standing in front of a product; less is not).
+constexpr double kStepAsideM = 0.5;
 // A pick looks this many times, half a second apart (8 s: longer than another robot's pick at the
 // same table, whose arm may be in the way), before it reports its product missing.
 constexpr int kPickLooks = 16;
@@ -174,9 +217,10 @@ struct Activity {
   std::string product, table;
   int slot = -1;
   std::vector<double> weigh_samples;
-  SimTK::Vec3 believed{0};  // a pick: where the knowledge base has the product
-  int looks = 0;            // a pick: looks that did not find it
-  double look_s = 0;        // a pick: the first look's time
+  SimTK::Vec3 believed{0};                      // a pick: where the knowledge base has the product
+  int looks = 0;                                // a pick: looks that did not find it
+  std::optional<SimTK::Transform> seen_before;  // a pick: the product's pose when the robot looked over its table
+  double look_s = 0;                            // a pick: the first look's time
   ActionRecord record;
 };
 
@@ -404,6 +448,18 @@ bool Executor::set_up() {
     if (!listed_mass_.count(tag)) diag_->warning({}, "scenario: product '" + tag + "' is not in the product list");
   scene_ = world::Scene::build(world, specs_, *diag_);
   if (!scene_) return false;
+  for (const auto& o : scenario_.obstacles) {
+    const knowledge::Table* table = world.table(o.table);
+    if (!table) {
+      diag_->error({}, "scenario: an obstacle stands on unknown table '" + o.table + "'");
+      return false;
+    }
+    scene_->obstacles().push_back(
+        world::Obstacle{o.table,
+                        world::Scene::pose_ground_table_top(*table) *
+                            Transform(Rotation(o.yaw_rad, SimTK::ZAxis), Vec3(o.x_m, o.y_m, o.height_m / 2)),
+                        Vec3(o.depth_m, o.width_m, o.height_m)});
+  }
   controllers_ = std::make_unique<control::Controllers>(*scene_);
   std::vector<std::string> tags;
   for (const auto& spec : specs_) tags.push_back(spec.tag);
@@ -867,6 +923,15 @@ bool Executor::plan_pick(std::size_t robot) {
       if ((perceived = find(v))) break;
     }
   }
+  bool from_before = false;
+  if (!perceived && a.seen_before) {
+    // Hidden from here (the robot saw it from elsewhere when it looked over the table): the pick
+    // goes to the pose seen then; a grasp that finds nothing there reports it missing.
+    log(fmt::format("{}: '{}' is not in view from here ({} views): grasps it where it was seen", rname, a.product,
+                    views));
+    perceived = a.seen_before;
+    from_before = true;
+  }
   if (!perceived && ++a.looks < kPickLooks) {
     // Something may be in the way (another robot's arm): the robot looks again a little later.
     log(fmt::format("{}: '{}' is not in view on '{}' ({} views): looks again in {:.1f} s", rname, a.product, a.table,
@@ -885,8 +950,9 @@ bool Executor::plan_pick(std::size_t robot) {
   const State& state = integrator_->getState();
   if (const world::SceneProduct* body = scene_->product(a.product)) {
     a.record.perception_error_m = (perceived->p() - scene_->pose_ground_product(state, *body).p()).norm();
-    log(fmt::format("{}: sees '{}' at ({:.3f}, {:.3f}, {:.3f}), {:.1f} mm from where it is", rname, a.product,
-                    perceived->p()[0], perceived->p()[1], perceived->p()[2], a.record.perception_error_m * 1000));
+    log(fmt::format("{}: {} '{}' at ({:.3f}, {:.3f}, {:.3f}), {:.1f} mm from where it is", rname,
+                    from_before ? "had seen" : "sees", a.product, perceived->p()[0], perceived->p()[1],
+                    perceived->p()[2], a.record.perception_error_m * 1000));
   }
   // The arm's motion to the pose seen: above it, down to it, grip, lift, weigh, back home.
   Transform grasp = grasp_orientation_pose(robot, perceived->p(), yaw_of(perceived->R()));
@@ -987,10 +1053,14 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
       return false;
     a.product = p;
     a.table = t;
-    // Where the knowledge base has the product: where the robot saw it, else its slot's centre.
-    auto rows = answers("seen(" + dl_symbol(p) + ", " + dl_symbol(t) + ", _, X, Y, Z, _)");
+    // Where the knowledge base has the product: where the robot saw it when it looked over the
+    // table (unless it has been moved since), else its slot's centre.
+    auto rows = holds("left_delivery(" + dl_symbol(p) + ")")
+                    ? std::vector<std::vector<std::string>>{}
+                    : answers("seen(" + dl_symbol(p) + ", " + dl_symbol(t) + ", _, X, Y, Z, Yaw)");
     if (!rows.empty()) {
       a.believed = Vec3(std::stod(rows[0][0]), std::stod(rows[0][1]), std::stod(rows[0][2]));
+      a.seen_before = Transform(Rotation(std::stod(rows[0][3]), SimTK::ZAxis), a.believed);
     } else {
       auto slot = answers("now_on(" + dl_symbol(p) + ", " + dl_symbol(t) + ", S)");
       a.believed = slot_pose(*world.table(t), slot.empty() ? 0 : std::stoi(slot[0][0])).p();
@@ -1171,6 +1241,7 @@ void Executor::advance(std::size_t robot) {
   if (a.step.action == "pick") {
     for (const auto& row : answers("placed_at(" + dl_symbol(a.product) + ", T, S)"))
       tell("placed_at", {dl_symbol(a.product), dl_symbol(row[0]), row[1]}, false, changes);
+
     tell("held", {dl_symbol(rname), dl_symbol(a.product)}, true, changes);
     evaluate();
   } else if (a.step.action == "place") {

@@ -25,13 +25,21 @@ struct Scenario {
   std::map<std::string, double> true_mass_kg;  // a product that weighs other than its listed weight
   std::set<std::string> missing;               // listed but not delivered
   std::vector<std::string> unlisted;           // delivered but not listed (on the next free delivery slots)
+  /// Boxes standing on table tops in the cameras' way (no contact): position in the top's frame.
+  struct Obstacle {
+    std::string table;
+    double x_m = 0, y_m = 0, yaw_rad = 0;
+    double depth_m = 0, width_m = 0, height_m = 0;
+  };
+  std::vector<Obstacle> obstacles;
   double weighing_noise_kg = 0.002;            // standard deviation of the wrist scale
   double camera_blur_px = 0;                   // Gaussian blur of the head camera's image (sigma, pixels)
   double camera_noise = 0;                     // its additive Gaussian noise (sigma, grey levels of 255)
   unsigned seed = 1;                           // of the noise: runs are reproducible
 };
-/// Reads a scenario file: {true_mass_kg: {tag: kg}, missing: [tag], unlisted: [tag],
-/// weighing_noise_kg, camera_blur_px, camera_noise, seed}.
+/// Reads a scenario file: {true_mass_kg: {tag: kg}, missing: [tag], unlisted: [tag], obstacles:
+/// [{table, x, y, yaw, size: [depth, width, height]}], weighing_noise_kg, camera_blur_px,
+/// camera_noise, seed}.
 std::optional<Scenario> load_scenario(const std::string& path, reasoner::Diagnostics& diag);
 
 struct ExecuteOptions {

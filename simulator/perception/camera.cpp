@@ -600,6 +600,8 @@ cv::Mat Renderer::render(const world::Scene& scene, const SimTK::State& state, c
                                        sy * (t.width_m / 2 - kLegInset - kLegWidth / 2), -kTableThickness - leg / 2)),
                   Vec3(kLegWidth, kLegWidth, leg), leg_colour);
   }
+  // Obstacles a scenario stands in the scene.
+  for (const auto& o : scene.obstacles()) solid.box(o.pose_ground_centre, o.size_m, SimTK::Vec4(0.45, 0.50, 0.58, 1));
   // Robots: their links' primitive visuals.
   if (options_.draw_robots)
     for (const auto& robot : scene.robots())

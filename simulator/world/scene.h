@@ -41,6 +41,14 @@ struct SceneRobot {
   SimTK::Vec3 pose_start{0};         // (x, y, yaw) of its start waypoint
 };
 
+/// A box that stands in the scene for the cameras only (an occluder a scenario puts there): no
+/// body, no contact.
+struct Obstacle {
+  std::string name;
+  SimTK::Transform pose_ground_centre;
+  SimTK::Vec3 size_m{0};
+};
+
 struct SceneProduct {
   std::string tag;
   double mass_kg = 0, size_m = 0;
@@ -74,6 +82,8 @@ class Scene {
   const std::vector<SceneRobot>& robots() const { return robots_; }
   const std::vector<SceneProduct>& products() const { return products_; }
   const SceneProduct* product(const std::string& tag) const;
+  std::vector<Obstacle>& obstacles() { return obstacles_; }
+  const std::vector<Obstacle>& obstacles() const { return obstacles_; }
   const SceneRobot* robot(const std::string& name) const;
 
   /// The frame on a table's top surface: origin at the top's centre, z up, x along its depth.
@@ -96,6 +106,7 @@ class Scene {
   SceneOptions options_;
   std::vector<SceneRobot> robots_;
   std::vector<SceneProduct> products_;
+  std::vector<Obstacle> obstacles_;
 };
 
 }  // namespace restock::simulator::world

@@ -264,6 +264,31 @@ def look_around(failures, restock, tmp):
             failures.append(f"{tag} on {places(out)[tag]['table']}, expected {table}")
 
 
+@case("an occluded product: hidden by a board, found from a step aside, picked where it was seen")
+def occluded(failures, restock, tmp):
+    scenario = os.path.join(tmp, "board.yaml")
+    open(scenario, "w").write("obstacles:\n  - {table: stock_table, x: -0.19, y: -0.05, size: [0.01, 0.08, 0.15]}\n")
+    png = os.path.join(tmp, "board.png")
+    proc = subprocess.run([restock, "look", "--out", png, "--scenario", scenario], capture_output=True, text=True)
+    if proc.returncode != 0 or "april_tag_cube_8" in proc.stdout or "3 products seen" not in proc.stdout:
+        failures.append(f"from the waypoint the board should hide april_tag_cube_8 alone: {proc.stdout}{proc.stderr}")
+    out = os.path.join(tmp, "board-out")
+    proc = restock_run(restock, out, "--scenario", scenario)
+    if proc.returncode != 0:
+        failures.append(f"exit {proc.returncode}: {proc.stderr}")
+        return
+    looking = json.load(open(os.path.join(out, "summary.json")))["looking"]
+    if looking["not_seen"] or "april_tag_cube_8" not in [g["tag"] for g in looking["seen"]] or looking["views"] < 2:
+        failures.append(f"looking: {looking['views']} views, not seen {looking['not_seen']}")
+    log = open(os.path.join(out, "log.txt")).read()
+    for pattern in [r"steps 0\.50 m to the left to look again", r"'april_tag_cube_8' is not in view from here",
+                    r"the grasp of 'april_tag_cube_8' holds"]:
+        if not re.search(pattern, log):
+            failures.append(f"log.txt lacks /{pattern}/")
+    if places(out)["april_tag_cube_8"]["table"] != "shelf_table":
+        failures.append(f"april_tag_cube_8 on {places(out)['april_tag_cube_8']['table']}")
+
+
 @case("restock look: one annotated view from a waypoint, the products seen listed")
 def look(failures, restock, tmp):
     png = os.path.join(tmp, "look.png")
@@ -304,7 +329,7 @@ def main():
     restock = os.path.abspath(sys.argv[1])
     tmp = tempfile.mkdtemp(prefix="restock-sim-test-")
     try:
-        for fn in (seed, weighing, two_robots, full_table, missing, unlisted, look_around, look,
+        for fn in (seed, weighing, two_robots, full_table, missing, unlisted, look_around, occluded, look,
                    bad_files):
             fn(restock, tmp)
     finally:
