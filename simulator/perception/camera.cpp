@@ -17,6 +17,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "simulator/model/kinematics.h"
+#include "simulator/perception/landmarks.h"
 
 namespace restock::simulator::perception {
 
@@ -340,6 +341,23 @@ struct Mesh {
     for (const Vec3* p : {&a, &b, &c, &a, &c, &d}) vertex(*p, n, rgba);
   }
 
+  /// A face printed with a tag: the rectangle of half sizes `half_x`, `half_y` in XF's x-y plane
+  /// (its normal XF's z), the tag's image centred on it and `span` wide (the image's white ring
+  /// included); beyond the image its edge texels, the white ring, continue to the rectangle's edge.
+  /// Untextured (a plain face) when `textured` is false.
+  void tag_face(const Transform& XF, double half_x, double half_y, double span, const SimTK::Vec4& rgba,
+                bool textured) {
+    const Vec3 n = XF.R() * Vec3(0, 0, 1);
+    const double corners[6][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, -1}, {1, 1}, {-1, 1}};
+    for (const auto& c : corners) {
+      const double x = c[0] * half_x, y = c[1] * half_y;
+      if (textured)
+        vertex(XF * Vec3(x, y, 0), n, rgba, 0.5 + x / span, 0.5 - y / span);
+      else
+        vertex(XF * Vec3(x, y, 0), n, rgba);
+    }
+  }
+
   /// A box of full edge lengths `size` centred at X's origin.
   void box(const Transform& X, const Vec3& size, const SimTK::Vec4& rgba) {
     const Vec3 h = size / 2;
@@ -631,19 +649,19 @@ cv::Mat Renderer::render(const world::Scene& scene, const SimTK::State& state, c
     const std::optional<int> id = options_.tags.id(p.tag);
     const GLuint tex = id ? m.texture(*id) : 0;
     if (tex) tagged_draws.emplace_back(tex, tagged.vertices());
-    for (Face face : kTaggedFaces) {
-      const Transform XF = X * pose_product_face(face, p.size_m);
-      const Vec3 n = XF.R() * Vec3(0, 0, 1);
-      const double corners[6][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, -1}, {1, 1}, {-1, 1}};
-      for (const auto& c : corners) {
-        const double x = c[0] * h, y = c[1] * h;
-        if (tex)
-          tagged.vertex(XF * Vec3(x, y, 0), n, white, 0.5 + x / span, 0.5 - y / span);
-        else
-          solid.vertex(XF * Vec3(x, y, 0), n, white);
-      }
-    }
+    for (Face face : kTaggedFaces)
+      (tex ? tagged : solid).tag_face(X * pose_product_face(face, p.size_m), h, h, span, white, tex != 0);
   }
+  // The tables' landmarks: a white plate, its front face printed with the tag.
+  if (options_.draw_landmarks)
+    for (const auto& l : table_landmarks(scene.world())) {
+      const GLuint tex = m.texture(l.id);
+      const double w = l.plate_width_m / 2, h = l.plate_height_m / 2, thickness = 0.004;
+      solid.box(l.pose_ground_tag * Transform(Vec3(0, 0, -thickness / 2 - 0.0005)),
+                Vec3(l.plate_width_m, l.plate_height_m, thickness), white);
+      if (tex) tagged_draws.emplace_back(tex, tagged.vertices());
+      (tex ? tagged : solid).tag_face(l.pose_ground_tag, w, h, 10.0 * l.size_m / 8.0, white, tex != 0);
+    }
   solid.draw();
   // The tagged faces: one texture per product (few products; a texture atlas would make it one draw).
   if (!tagged_draws.empty()) {

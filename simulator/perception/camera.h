@@ -75,6 +75,7 @@ HeadAim aim_head(const world::Scene& scene, const SimTK::State& state, const wor
 struct RenderOptions {
   double near_m = 0.02, far_m = 40;
   bool draw_robots = true;
+  bool draw_landmarks = true;  // the tables' fixed tags (landmarks.h)
   /// Samples per pixel along each axis (1 to 4), averaged: anti-aliased edges, at k^2 the
   /// rasterising cost. Fixed when the renderer is created.
   int supersample = 1;
@@ -99,10 +100,10 @@ class Renderer {
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 
-  /// Draws the floor, the table tops (slab and legs), every product cube with its tags, and
-  /// (unless disabled) every robot's link visuals, with one directional light and ambient light,
-  /// from a camera at `pose_ground_camera` (camera_link convention). `state` must be realized to
-  /// Position. Returns a BGR image (CV_8UC3, top row first) of the camera's size.
+  /// Draws the floor, the table tops (slab and legs) with their landmark tags, every product cube
+  /// with its tags, and (unless disabled) every robot's link visuals, with one directional light
+  /// and ambient light, from a camera at `pose_ground_camera` (camera_link convention). `state`
+  /// must be realized to Position. Returns a BGR image (CV_8UC3, top row first) of the camera's size.
   cv::Mat render(const world::Scene& scene, const SimTK::State& state, const SimTK::Transform& pose_ground_camera);
 
   const CameraInfo& camera() const { return camera_; }

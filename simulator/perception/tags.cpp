@@ -46,6 +46,7 @@ DetectorOptions detector_options(const knowledge::World& world) {
   for (const auto& t : world.tables)
     o.supports.push_back({t.name, world::Scene::pose_ground_table_top(t), t.depth_m, t.width_m});
   o.supports.push_back({"floor", Transform(), 0, 0});
+  o.landmarks = table_landmarks(world);
   return o;
 }
 
@@ -73,9 +74,12 @@ std::vector<Detection> TagDetector::detect(const cv::Mat& image, const Transform
   image_u8_t frame{grey.cols, grey.rows, static_cast<std::int32_t>(grey.step[0]), grey.data};
   zarray_t* found = apriltag_detector_detect(impl_->detector, &frame);
 
-  const double s = options_.tag_size_m / 2;
   // OpenCV's IPPE_SQUARE order: top-left, top-right, bottom-right, bottom-left of the tag.
-  const std::vector<cv::Point3d> object = {{-s, s, 0}, {s, s, 0}, {s, -s, 0}, {-s, -s, 0}};
+  auto square = [](double size_m) {
+    const double s = size_m / 2;
+    return std::vector<cv::Point3d>{{-s, s, 0}, {s, s, 0}, {s, -s, 0}, {-s, -s, 0}};
+  };
+  const std::vector<cv::Point3d> product_square = square(options_.tag_size_m);
   const Transform pose_ground_optical = pose_ground_camera * Transform(rotation_link_optical());
   std::vector<Detection> out;
   for (int i = 0; i < zarray_size(found); ++i) {
@@ -84,7 +88,10 @@ std::vector<Detection> TagDetector::detect(const cv::Mat& image, const Transform
     if (d->hamming > options_.max_hamming || d->decision_margin < options_.min_decision_margin) continue;
     Detection det;
     det.id = d->id;
-    det.tag = options_.tags.name(d->id);
+    const Landmark* landmark = find_landmark(options_.landmarks, d->id);
+    det.landmark = landmark != nullptr;
+    det.tag = landmark ? landmark->name() : options_.tags.name(d->id);
+    const std::vector<cv::Point3d> object = landmark ? square(landmark->size_m) : product_square;
     det.decision_margin = d->decision_margin;
     det.hamming = d->hamming;
     for (int k = 0; k < 4; ++k) det.corners[k] = cv::Point2d(d->p[k][0] - 0.5, d->p[k][1] - 0.5);
@@ -127,7 +134,9 @@ std::vector<Detection> TagDetector::detect(const cv::Mat& image, const Transform
     det.area_px = std::abs(cv::contourArea(std::vector<cv::Point2f>(det.corners.begin(), det.corners.end())));
     det.face = normal[2] > std::cos(SimTK::Pi / 4) ? Face::Top : Face::Front;
     const double h = options_.product_size_m / 2;
-    if (!options_.upright_products) {
+    if (det.landmark) {
+      det.pose_ground_product = det.pose_ground_tag;
+    } else if (!options_.upright_products) {
       det.pose_ground_product = det.pose_ground_tag * ~pose_product_face(det.face, options_.product_size_m);
     } else {
       // Level (top) or upright (side): turned about the vertical only; the tag's up is the
@@ -169,7 +178,8 @@ std::vector<Detection> TagDetector::detect(const cv::Mat& image, const Transform
 
 std::vector<ProductSighting> products_seen(const std::vector<Detection>& detections) {
   std::map<int, std::vector<const Detection*>> by_id;
-  for (const auto& d : detections) by_id[d.id].push_back(&d);
+  for (const auto& d : detections)
+    if (!d.landmark) by_id[d.id].push_back(&d);
   std::vector<ProductSighting> out;
   for (const auto& [id, list] : by_id) {
     ProductSighting s;

@@ -11,6 +11,9 @@
 // otherwise on a side; the sides are alike (the cube's yaw is known up to quarter turns, as its
 // shape is), so a side tag is taken as the Front face. The centre is half an edge behind the tag
 // whichever face it is.
+//
+// The tables' landmarks (landmarks.h) are detected too, each with its own size, and marked as
+// landmarks: they are never taken for products.
 #pragma once
 
 #include <array>
@@ -23,6 +26,7 @@
 
 #include "reasoner/knowledge/store.h"
 #include "simulator/perception/camera.h"
+#include "simulator/perception/landmarks.h"
 #include "simulator/perception/tag_map.h"
 
 namespace restock::simulator::perception {
@@ -63,17 +67,22 @@ struct DetectorOptions {
   /// at 1.5 m: ~2 cm), so this makes the centre good to a millimetre or two. Empty: PnP only.
   std::vector<Support> supports;
   double support_snap_m = 0.04;
+  /// Fixed tags: a detection of one of their ids is a landmark (Detection::landmark), its pose
+  /// found with the landmark's own size; it is no product, whatever `tags` says of its id.
+  std::vector<Landmark> landmarks;
 };
 
-/// The options for a world: its tag and product sizes, its table tops and the floor as supports.
+/// The options for a world: its tag and product sizes, its table tops and the floor as supports,
+/// its tables' landmarks.
 DetectorOptions detector_options(const knowledge::World& world);
 
 struct Detection {
   int id = -1;
-  std::string tag;                   // product name (TagMap::name)
+  bool landmark = false;             // a table's fixed tag (DetectorOptions::landmarks), no product
+  std::string tag;                   // product name (TagMap::name); a landmark's Landmark::name()
   SimTK::Transform pose_camera_tag;  // in the optical frame (z forward, x right, y down)
   SimTK::Transform pose_ground_tag;
-  SimTK::Transform pose_ground_product;  // the cube's centre (see the header comment)
+  SimTK::Transform pose_ground_product;  // the cube's centre (see the header comment); a landmark: the tag's pose
   Face face = Face::Top;
   double decision_margin = 0;
   int hamming = 0;
@@ -111,7 +120,8 @@ class TagDetector {
   DetectorOptions options_;
 };
 
-/// One product as seen in a frame: its detections (a cube may show two or three tags) fused.
+/// One product as seen in a frame: its detections (a cube may show two or three tags) fused;
+/// landmarks are left out.
 struct ProductSighting {
   int id = -1;
   std::string tag;

@@ -189,6 +189,7 @@ TEST(Perception, HeadCameraAtTheStockTableSeesEveryDeliveryWithinACentimetre) {
   ASSERT_EQ(image.type(), CV_8UC3);
 
   for (const auto& d : detections) {
+    if (d.landmark) continue;  // the table's own tags (localization_test.cpp checks them)
     std::printf("  tag %2d %-6s margin %5.1f  %.2f m  incidence %2.0f deg  corners off by %.2f px\n", d.id,
                 perception::face_name(d.face), d.decision_margin, d.distance_m, d.incidence_rad * 180 / SimTK::Pi,
                 corner_error(store, camera, X, d));
@@ -228,7 +229,7 @@ TEST(Perception, OverheadViewsFromHalfAMetreToOneAndAHalf) {
     const auto detections = (height > 1.2 ? full_detector : detector).detect(image, X);
     std::printf("overhead %.1f m%s:\n", height, height > 1.2 ? " (decimate 1)" : "");
     for (const auto& d : detections)
-      if (d.incidence_rad < SimTK::Pi / 4) {
+      if (!d.landmark && d.incidence_rad < SimTK::Pi / 4) {
         EXPECT_LT(corner_error(store, camera, X, d), 1.0) << d.tag;
       }
     const auto seen = perception::products_seen(detections);

@@ -1,0 +1,51 @@
+#include "simulator/perception/landmarks.h"
+
+#include "simulator/world/scene.h"
+
+namespace restock::simulator::perception {
+
+using SimTK::Rotation;
+using SimTK::Transform;
+using SimTK::Vec3;
+
+std::string Landmark::name() const { return table + "_landmark_" + std::to_string(id); }
+
+std::vector<Landmark> table_landmarks(const knowledge::World& world) {
+  std::vector<Landmark> out;
+  const double size = world.geometry.tag_size_m;
+  // tag36h11: the image is 10 cells wide, the black square 8 of them; a cell of white beyond.
+  const double plate = size * 10.0 / 8.0 + size / 4;
+  // In the top's frame the front edge is at x = -depth / 2, facing -x. The tag's x (right of its
+  // image, seen from the waypoint) is the top's -y, its y is up, its z (out of the plate) -x.
+  SimTK::Mat33 axes;
+  axes.col(0) = Vec3(0, -1, 0);
+  axes.col(1) = Vec3(0, 0, 1);
+  axes.col(2) = Vec3(-1, 0, 0);
+  const Rotation rotation_top_tag(axes, true);
+  for (std::size_t k = 0; k < world.tables.size(); ++k) {
+    const int left_id = kFirstLandmarkId - 2 * static_cast<int>(k);
+    if (left_id - 1 < 0) break;
+    const knowledge::Table& t = world.tables[k];
+    const Transform top = world::Scene::pose_ground_table_top(t);
+    // A millimetre proud of the slab's face, so that the plate is drawn over it.
+    const double x = -t.depth_m / 2 - 0.001, y = t.width_m / 2 - kLandmarkInsetM, z = -plate / 2;
+    for (int side : {1, -1}) {
+      Landmark l;
+      l.id = side > 0 ? left_id : left_id - 1;
+      l.table = t.name;
+      l.pose_ground_tag = top * Transform(rotation_top_tag, Vec3(x, side * y, z));
+      l.size_m = size;
+      l.plate_width_m = l.plate_height_m = plate;
+      out.push_back(std::move(l));
+    }
+  }
+  return out;
+}
+
+const Landmark* find_landmark(const std::vector<Landmark>& landmarks, int id) {
+  for (const auto& l : landmarks)
+    if (l.id == id) return &l;
+  return nullptr;
+}
+
+}  // namespace restock::simulator::perception
