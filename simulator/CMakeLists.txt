@@ -12,6 +12,15 @@ find_package(apriltag REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
+# SuiteSparse's CHOLMOD (localization's sparse Cholesky): Debian 12 ships neither a CMake config
+# nor a pkg-config file for it.
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
+add_library(restock_cholmod INTERFACE IMPORTED)
+target_include_directories(restock_cholmod SYSTEM INTERFACE ${CHOLMOD_INCLUDE_DIR})
+target_link_libraries(restock_cholmod INTERFACE ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
+
 # Debian's Simbody was built without NDEBUG and StateImpl.h has NDEBUG-only members: every file
 # that includes Simbody must see the same class layout, so this target takes NDEBUG away.
 add_library(restock_simbody INTERFACE)
@@ -32,8 +41,10 @@ target_link_libraries(restock_simulator
   PRIVATE urdfdom::urdfdom_model Eigen3::Eigen ${OpenCV_LIBS} PNG::PNG yaml-cpp fmt::fmt restock_warnings)
 target_compile_definitions(restock_simulator PRIVATE RESTOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # perception/: the camera renders with OSMesa (GL entry points from libOSMesa, no libGL) and its
-# header hands out cv::Mat images; tags are detected by apriltag.
-target_link_libraries(restock_simulator PUBLIC ${OpenCV_LIBS} PRIVATE apriltag::apriltag apriltag::apriltag-utils PkgConfig::OSMESA)
+# header hands out cv::Mat images; tags are detected by apriltag; localization factorises with
+# CHOLMOD.
+target_link_libraries(restock_simulator PUBLIC ${OpenCV_LIBS}
+  PRIVATE apriltag::apriltag apriltag::apriltag-utils PkgConfig::OSMESA restock_cholmod)
 # A binary records only the shared libraries it calls into, so commands that never render do not
 # load OSMesa (and its LLVM) at start.
 target_link_options(restock_simulator INTERFACE -Wl,--as-needed)

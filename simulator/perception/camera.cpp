@@ -341,16 +341,16 @@ struct Mesh {
     for (const Vec3* p : {&a, &b, &c, &a, &c, &d}) vertex(*p, n, rgba);
   }
 
-  /// A face printed with a tag: the rectangle of half sizes `half_x`, `half_y` in XF's x-y plane
-  /// (its normal XF's z), the tag's image centred on it and `span` wide (the image's white ring
+  /// A face printed with a tag: the rectangle [x0, x1] x [y0, y1] in XF's x-y plane (its normal
+  /// XF's z), the tag's image centred on XF's origin and `span` wide (the image's white ring
   /// included); beyond the image its edge texels, the white ring, continue to the rectangle's edge.
   /// Untextured (a plain face) when `textured` is false.
-  void tag_face(const Transform& XF, double half_x, double half_y, double span, const SimTK::Vec4& rgba,
+  void tag_face(const Transform& XF, double x0, double x1, double y0, double y1, double span, const SimTK::Vec4& rgba,
                 bool textured) {
     const Vec3 n = XF.R() * Vec3(0, 0, 1);
-    const double corners[6][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, -1}, {1, 1}, {-1, 1}};
+    const int corners[6][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 0}, {1, 1}, {0, 1}};
     for (const auto& c : corners) {
-      const double x = c[0] * half_x, y = c[1] * half_y;
+      const double x = c[0] ? x1 : x0, y = c[1] ? y1 : y0;
       if (textured)
         vertex(XF * Vec3(x, y, 0), n, rgba, 0.5 + x / span, 0.5 - y / span);
       else
@@ -650,17 +650,20 @@ cv::Mat Renderer::render(const world::Scene& scene, const SimTK::State& state, c
     const GLuint tex = id ? m.texture(*id) : 0;
     if (tex) tagged_draws.emplace_back(tex, tagged.vertices());
     for (Face face : kTaggedFaces)
-      (tex ? tagged : solid).tag_face(X * pose_product_face(face, p.size_m), h, h, span, white, tex != 0);
+      (tex ? tagged : solid).tag_face(X * pose_product_face(face, p.size_m), -h, h, -h, h, span, white, tex != 0);
   }
-  // The tables' landmarks: a white plate, its front face printed with the tag.
+  // The tables' landmarks: a white sign board, its face printed with the tag.
   if (options_.draw_landmarks)
     for (const auto& l : table_landmarks(scene.world())) {
       const GLuint tex = m.texture(l.id);
-      const double w = l.plate_width_m / 2, h = l.plate_height_m / 2, thickness = 0.004;
-      solid.box(l.pose_ground_tag * Transform(Vec3(0, 0, -thickness / 2 - 0.0005)),
-                Vec3(l.plate_width_m, l.plate_height_m, thickness), white);
+      const SimTK::Vec2 &lo = l.board_min_m, &hi = l.board_max_m;
+      // The board behind its face (a hair back, so the printed face wins the depth test).
+      const double thickness = kLandmarkBoardThicknessM;
+      solid.box(l.pose_ground_tag * Transform(Vec3((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, -thickness / 2 - 0.0002)),
+                Vec3(hi[0] - lo[0], hi[1] - lo[1], thickness - 0.0004), white);
       if (tex) tagged_draws.emplace_back(tex, tagged.vertices());
-      (tex ? tagged : solid).tag_face(l.pose_ground_tag, w, h, 10.0 * l.size_m / 8.0, white, tex != 0);
+      (tex ? tagged : solid)
+          .tag_face(l.pose_ground_tag, lo[0], hi[0], lo[1], hi[1], 10.0 * l.size_m / 8.0, white, tex != 0);
     }
   solid.draw();
   // The tagged faces: one texture per product (few products; a texture atlas would make it one draw).

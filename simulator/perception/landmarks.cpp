@@ -13,10 +13,11 @@ std::string Landmark::name() const { return table + "_landmark_" + std::to_strin
 std::vector<Landmark> table_landmarks(const knowledge::World& world) {
   std::vector<Landmark> out;
   const double size = world.geometry.tag_size_m;
-  // tag36h11: the image is 10 cells wide, the black square 8 of them; a cell of white beyond.
-  const double plate = size * 10.0 / 8.0 + size / 4;
-  // In the top's frame the front edge is at x = -depth / 2, facing -x. The tag's x (right of its
-  // image, seen from the waypoint) is the top's -y, its y is up, its z (out of the plate) -x.
+  // tag36h11: the image is 10 cells wide, the black square 8 of them; a cell of white beyond
+  // the image's own white ring on either side; the board reaches down to the top surface.
+  const double half_width = size * 10.0 / 16.0 + size / 8;
+  // In the top's frame the far edge is at x = depth / 2; the board's face looks along -x. The
+  // tag's x (right of its image, seen from the waypoint) is the top's -y, its y is up, its z -x.
   SimTK::Mat33 axes;
   axes.col(0) = Vec3(0, -1, 0);
   axes.col(1) = Vec3(0, 0, 1);
@@ -27,15 +28,15 @@ std::vector<Landmark> table_landmarks(const knowledge::World& world) {
     if (left_id - 1 < 0) break;
     const knowledge::Table& t = world.tables[k];
     const Transform top = world::Scene::pose_ground_table_top(t);
-    // A millimetre proud of the slab's face, so that the plate is drawn over it.
-    const double x = -t.depth_m / 2 - 0.001, y = t.width_m / 2 - kLandmarkInsetM, z = -plate / 2;
+    const double x = t.depth_m / 2 - kLandmarkBoardThicknessM, y = t.width_m / 2 - kLandmarkInsetM;
     for (int side : {1, -1}) {
       Landmark l;
       l.id = side > 0 ? left_id : left_id - 1;
       l.table = t.name;
-      l.pose_ground_tag = top * Transform(rotation_top_tag, Vec3(x, side * y, z));
+      l.pose_ground_tag = top * Transform(rotation_top_tag, Vec3(x, side * y, kLandmarkHeightM));
       l.size_m = size;
-      l.plate_width_m = l.plate_height_m = plate;
+      l.board_min_m = SimTK::Vec2(-half_width, -kLandmarkHeightM);
+      l.board_max_m = SimTK::Vec2(half_width, half_width);
       out.push_back(std::move(l));
     }
   }

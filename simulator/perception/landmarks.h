@@ -7,17 +7,22 @@
 // list says: the detector marks its detections as landmarks and never as products.
 //
 // Where: the table top is covered by its slot grid (rules/slots.dl: a 0.4 m deep top holds four
-// rows at 0.1 m pitch, 2 cm from its edges), so a tag lying on it would sit under a product. The
-// tags are on the top's front edge, the one facing the table's waypoint (the robot's side), on a
-// vertical white plate flush with the slab's edge face that hangs from the top surface down
-// (an apron board: the slab's own edge is 4 cm high, less than a tag with its white ring). Each
-// tag's centre is `kLandmarkInsetM` in from a corner along the edge: 586 - 2k on the left corner
-// as the robot sees the table (the top's +y), 585 - 2k on the right. Nothing the robot reaches
-// or places is there, and the head camera at the waypoint sees both tags of a table in one view.
+// rows at 0.1 m pitch, 2 cm from its edges), so a tag lying on it would sit under a product; and
+// the top's front edge, the side facing the waypoint, is out of the head camera's sight from the
+// waypoint (the head's own pan stage hides everything more than ~41 degrees below the horizontal,
+// and the front edge is ~46 degrees down), as is anything below it. So each table has a small
+// white sign board standing on the top's far edge, behind the last row of slots, facing the
+// waypoint (the robot's side): its tags are upright, their centres `kLandmarkHeightM` above the
+// top surface, higher than any product in front of them reaches in the camera's view, and
+// `kLandmarkInsetM` in from the corners along the edge; 586 - 2k on the left as the robot sees
+// the table (the top's +y), 585 - 2k on the right. From the waypoint the head camera sees both
+// tags of a table in one view, nearly face on (~25 degrees) at ~1.1 m. The boards are drawn, not
+// simulated: no contact, nothing the arm's motions avoid (a product in the last row stands 1.5 cm
+// clear of a board).
 //
 // Size: the world's tag_size_m (45 mm by default), the same as the products' tags.
 // Tag frame as in tags.h: origin at the tag's centre, x to the right of its image, y up (ground
-// +z for these plates), z out of the plate (towards the waypoint).
+// +z), z out of the board (towards the waypoint).
 #pragma once
 
 #include <optional>
@@ -32,15 +37,20 @@ namespace restock::simulator::perception {
 
 /// The first table's landmark ids; table k has kFirstLandmarkId - 2k and kFirstLandmarkId - 2k - 1.
 constexpr int kFirstLandmarkId = 586;
-/// From a table's corner to its landmark's centre, along the front edge (metres).
+/// From a table's corner to its landmark's centre, along the edge (metres).
 constexpr double kLandmarkInsetM = 0.1;
+/// A landmark's centre above the table's top surface (metres).
+constexpr double kLandmarkHeightM = 0.1;
+/// The sign board's thickness, behind its printed face (metres).
+constexpr double kLandmarkBoardThicknessM = 0.005;
 
 struct Landmark {
   int id = -1;
-  std::string table;                             // the table it is fixed to
-  SimTK::Transform pose_ground_tag;              // tag frame as in tags.h
-  double size_m = 0.045;                         // the black square's edge (apriltag's tag size)
-  double plate_width_m = 0, plate_height_m = 0;  // the white plate it is printed on, centred on the tag
+  std::string table;                 // the table it is fixed to
+  SimTK::Transform pose_ground_tag;  // tag frame as in tags.h
+  double size_m = 0.045;             // the black square's edge (apriltag's tag size)
+  /// The white board it is printed on: its face's rectangle in the tag's x-y plane (tag frame).
+  SimTK::Vec2 board_min_m{0}, board_max_m{0};
   /// A name that is no product's: "<table>_landmark_<id>".
   std::string name() const;
 };
