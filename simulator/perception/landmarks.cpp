@@ -43,6 +43,15 @@ std::vector<Landmark> table_landmarks(const knowledge::World& world) {
   return out;
 }
 
+std::optional<Vec3> landmarks_centre(const std::vector<Landmark>& landmarks, const std::string& table) {
+  Vec3 sum(0);
+  int count = 0;
+  for (const auto& l : landmarks)
+    if (l.table == table) sum += l.pose_ground_tag.p(), ++count;
+  if (count == 0) return std::nullopt;
+  return sum / count;
+}
+
 const Landmark* find_landmark(const std::vector<Landmark>& landmarks, int id) {
   for (const auto& l : landmarks)
     if (l.id == id) return &l;

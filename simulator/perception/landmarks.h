@@ -58,6 +58,10 @@ struct Landmark {
 /// The landmarks of every table of `world`, by table in world order, left corner first.
 std::vector<Landmark> table_landmarks(const knowledge::World& world);
 
+/// The point midway between a table's landmarks (ground): where the head looks to see them all.
+/// nullopt when the table has none.
+std::optional<SimTK::Vec3> landmarks_centre(const std::vector<Landmark>& landmarks, const std::string& table);
+
 /// The landmark with this id among `landmarks`, or nullptr.
 const Landmark* find_landmark(const std::vector<Landmark>& landmarks, int id);
 

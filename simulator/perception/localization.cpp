@@ -366,6 +366,12 @@ bool Localizer::add_sighting(const Detection& detection, const Transform& pose_b
                       sighting_noise(pose_base_camera, pose_base_tag, size, impl_->options));
 }
 
+int Localizer::add_sightings(const std::vector<Detection>& detections, const Transform& pose_base_camera) {
+  int added = 0;
+  for (const auto& d : detections) added += add_sighting(d, pose_base_camera) ? 1 : 0;
+  return added;
+}
+
 bool Localizer::add_sighting(int id, const Transform& pose_base_tag, const SightingNoise& noise) {
   Impl& m = *impl_;
   if (m.base_nodes.empty() || !finite(pose_base_tag) || !(noise.yaw_sigma_rad > 0)) return false;

@@ -114,6 +114,8 @@ class Localizer {
   /// A landmark's sighting is kept; any other tag only with `unknown_tags` (by its id). False
   /// (nothing added) without a base node, for an id that is neither, or for a non-finite pose.
   bool add_sighting(const Detection& detection, const SimTK::Transform& pose_base_camera);
+  /// Every detection of a frame that add_sighting takes; returns how many it took.
+  int add_sightings(const std::vector<Detection>& detections, const SimTK::Transform& pose_base_camera);
   /// The same from the tag's pose in base_link, with its noise.
   bool add_sighting(int id, const SimTK::Transform& pose_base_tag, const SightingNoise& noise);
 

@@ -17,6 +17,7 @@
 #include "simulator/perception/odometry.h"
 #include "simulator/perception/tags.h"
 #include "simulator/world/scene.h"
+#include "tests/simulator/store_fixture.h"
 
 namespace restock::simulator {
 namespace {
@@ -30,21 +31,8 @@ using SimTK::Vec3;
 
 const double kDeg = SimTK::Pi / 180;
 
-knowledge::World default_world() {
-  reasoner::Diagnostics diag;
-  auto world = knowledge::load_world(std::string(RESTOCK_SOURCE_DIR) + "/rules/default_store/world.yaml", diag);
-  EXPECT_TRUE(world) << diag.format_all();
-  return *world;
-}
-
-perception::CameraInfo head_camera() {
-  reasoner::Diagnostics diag;
-  auto info = perception::load_camera_info(perception::default_camera_info_file(), diag);
-  EXPECT_TRUE(info) << diag.format_all();
-  return info ? *info : perception::CameraInfo{};
-}
-
-Transform pose3(const PlanarPose& p) { return Transform(Rotation(p.yaw_rad, SimTK::ZAxis), Vec3(p.x_m, p.y_m, 0)); }
+using fixture::default_world;
+using fixture::pose3;
 
 double position_error(const PlanarPose& a, const PlanarPose& b) { return std::hypot(a.x_m - b.x_m, a.y_m - b.y_m); }
 double yaw_error(const PlanarPose& a, const PlanarPose& b) {
@@ -99,6 +87,9 @@ TEST(Landmarks, TwoPerTableBehindTheSlotsFacingTheWaypoint) {
   EXPECT_EQ(ids.size(), landmarks.size());
   EXPECT_EQ(perception::find_landmark(landmarks, 586), &landmarks[0]);
   EXPECT_EQ(perception::find_landmark(landmarks, 8), nullptr);
+  const Vec3 centre = *perception::landmarks_centre(landmarks, "stock_table");
+  EXPECT_LT((centre - (landmarks[0].pose_ground_tag.p() + landmarks[1].pose_ground_tag.p()) / 2).norm(), 1e-12);
+  EXPECT_FALSE(perception::landmarks_centre(landmarks, "no_such_table"));
 }
 
 TEST(Landmarks, DetectorOptionsCarryThemAndMarkTheirIdsAsNoProduct) {
@@ -354,52 +345,15 @@ TEST(Localizer, AnOutlierSightingIsDownWeighted) {
 // ---------------------------------------------------------------------------------------------
 // Rendered: the head camera at the stock table, the base drifted
 
-/// The default world with its robot at the stock table's waypoint, the arm folded back and down
-/// out of the camera's view, the deliveries on the table.
-struct Scene {
-  knowledge::World world = default_world();
-  std::vector<world::ProductSpec> specs;
-  std::unique_ptr<world::Scene> scene;
-  SimTK::State state;
-  const world::SceneRobot* robot = nullptr;
-
-  Scene() {
-    const auto& stock = *world.table("stock_table");
-    const double half = world.geometry.product_size_m / 2;
-    auto on = [&](double x, double y) {
-      return world::Scene::pose_ground_table_top(stock) * Transform(Vec3(x, y, half));
-    };
-    specs = {{"april_tag_cube_15", 1.0, on(-0.05, -0.35)},
-             {"april_tag_cube_23", 0.1, on(-0.05, -0.25)},
-             {"april_tag_cube_8", 0.5, on(-0.05, -0.05)}};
-    for (auto& r : world.robots) r.start = stock.waypoint;
-    reasoner::Diagnostics diag;
-    scene = world::Scene::build(world, specs, diag);
-    EXPECT_TRUE(scene) << diag.format_all();
-    state = scene->initial_state(specs);
-    robot = &scene->robots()[0];
-    const std::vector<double> folded = {0, -2.0, 2.8, 0, SimTK::Pi - 1.3, 0};
-    for (std::size_t i = 0; i < folded.size(); ++i)
-      model::set_joint_q(scene->matter, state, robot->model.joints[robot->arm_joints[i]], folded[i]);
-    scene->system.realize(state, SimTK::Stage::Position);
-  }
-  /// Puts the base truly at `pose`.
-  void place_base(const PlanarPose& pose) {
-    const SimTK::MobilizedBody& base = scene->matter.getMobilizedBody(robot->model.joints[robot->base_joint].body);
-    base.setOneQ(state, 0, pose.yaw_rad);
-    base.setOneQ(state, 1, pose.x_m);
-    base.setOneQ(state, 2, pose.y_m);
-    scene->system.realize(state, SimTK::Stage::Position);
-  }
-  /// Points the head at a ground point; returns the camera's true pose.
-  Transform aim(const Vec3& target) {
-    perception::HeadAim a = perception::aim_head(*scene, state, *robot, target);
-    EXPECT_TRUE(a.reachable) << a.error_rad;
-    model::set_joint_q(scene->matter, state, robot->model.joints[robot->head_pan], a.pan);
-    model::set_joint_q(scene->matter, state, robot->model.joints[robot->head_tilt], a.tilt);
-    scene->system.realize(state, SimTK::Stage::Position);
-    return *perception::pose_ground_camera(*scene, state, *robot);
-  }
+/// The robot at the stock table's waypoint, three deliveries on the table's second row.
+struct AtStockTable : fixture::RobotAtTable {
+  AtStockTable() : AtStockTable(default_world()) {}
+  explicit AtStockTable(knowledge::World w)
+      : RobotAtTable(w,
+                     {{"april_tag_cube_15", 1.0, fixture::on_table(w, "stock_table", -0.05, -0.35)},
+                      {"april_tag_cube_23", 0.1, fixture::on_table(w, "stock_table", -0.05, -0.25)},
+                      {"april_tag_cube_8", 0.5, fixture::on_table(w, "stock_table", -0.05, -0.05)}},
+                     "stock_table") {}
 };
 
 /// Largest distance (px) of a landmark detection's corners from the projection of its true ones.
@@ -418,24 +372,23 @@ double landmark_corner_error(const perception::CameraInfo& camera, const Transfo
 }
 
 TEST(Localization, RenderedLandmarksBringADriftedBaseBackWithinACentimetre) {
-  Scene s;
-  const perception::CameraInfo camera = head_camera();
+  AtStockTable s;
+  const perception::CameraInfo camera = fixture::head_camera();
   reasoner::Diagnostics diag;
   auto renderer = perception::Renderer::create(camera, diag);
   ASSERT_TRUE(renderer) << diag.format_all();
   perception::TagDetector detector(camera, perception::detector_options(s.world));
-  const auto& stock = *s.world.table("stock_table");
-  // Between the two landmarks.
-  const Vec3 edge =
-      world::Scene::pose_ground_table_top(stock) * Vec3(stock.depth_m / 2, 0, perception::kLandmarkHeightM);
+  const auto landmarks = perception::table_landmarks(s.world);
+  const Vec3 centre = *perception::landmarks_centre(landmarks, "stock_table");
   const PlanarPose believed{1.5, 1.0, 0};  // the waypoint, where the odometry says the base is
   const std::vector<PlanarPose> truths = {
       {1.53, 0.98, 2 * kDeg}, {1.47, 1.03, -3 * kDeg}, {1.52, 1.04, 1 * kDeg}, {1.5, 1.0, 0}};
   for (const PlanarPose& truth : truths) {
     s.place_base(truth);
-    // The robot aims its head where it believes the edge is: from the true base that is a
-    // little off, as it would be.
-    const Transform X = s.aim(pose3(truth) * (~pose3(believed) * edge));
+    // The robot aims its head where it believes the landmarks are: from the true base that is
+    // a little off, as it would be.
+    const auto [X, reachable] = s.aim_at(pose3(truth) * (~pose3(believed) * centre));
+    EXPECT_TRUE(reachable);
     const cv::Mat image = renderer->render(*s.scene, s.state, X);
     // The detector is told the camera pose the robot believes.
     const Transform believed_camera = pose3(believed) * *perception::pose_base_camera(*s.scene, s.state, *s.robot);
@@ -482,6 +435,52 @@ TEST(Localization, RenderedLandmarksBringADriftedBaseBackWithinACentimetre) {
     EXPECT_LT(after, 0.01);
     EXPECT_LT(yaw_after, 0.5 * kDeg);
   }
+}
+
+TEST(Localization, AfterADriftingDriveANoisyBlurredLookLocalizesAndTheBeliefIsCorrected) {
+  AtStockTable s;
+  const perception::CameraInfo camera = fixture::head_camera();
+  perception::RenderOptions render;
+  render.blur_sigma_px = 0.7;
+  render.noise_sigma = 3;
+  reasoner::Diagnostics diag;
+  auto renderer = perception::Renderer::create(camera, diag, render);
+  ASSERT_TRUE(renderer) << diag.format_all();
+  perception::TagDetector detector(camera, perception::detector_options(s.world));
+  Localizer localizer(perception::table_landmarks(s.world));
+  // From wp0 to the stock table's waypoint (1.8 m): 3 % long, 1.5 degrees of heading per metre.
+  perception::OdometryDrift drift;
+  drift.scale_error = 0.03;
+  drift.heading_drift_rad_per_m = 1.5 * kDeg;
+  drift.noise_m_per_sqrt_m = 0.003;
+  drift.seed = 11;
+  const knowledge::Waypoint& wp0 = *s.world.waypoint("wp0");
+  const knowledge::Waypoint& wp1 = *s.world.waypoint("wp_table_1");
+  perception::Odometry odometry({wp0.x_m, wp0.y_m, wp0.yaw_rad}, drift);
+  localizer.add_odometry(odometry.believed());
+  const PlanarPose truth = odometry.drive({wp1.x_m, wp1.y_m, wp1.yaw_rad});
+  localizer.add_odometry(odometry.believed(), odometry.travelled_m());
+  const double drifted = position_error(odometry.believed(), truth);
+  EXPECT_GT(drifted, 0.03);
+  s.place_base(truth);
+  const Vec3 centre = *perception::landmarks_centre(localizer.landmarks(), "stock_table");
+  const auto [X, reachable] = s.aim_at(pose3(truth) * (~pose3(odometry.believed()) * centre));
+  EXPECT_TRUE(reachable);
+  const cv::Mat image = renderer->render(*s.scene, s.state, X);
+  const auto detections =
+      detector.detect(image, pose3(odometry.believed()) * *perception::pose_base_camera(*s.scene, s.state, *s.robot));
+  EXPECT_EQ(localizer.add_sightings(detections, *perception::pose_base_camera(*s.scene, s.state, *s.robot)), 2)
+      << "the two landmarks, not the three products";
+  const auto estimate = localizer.estimate();
+  ASSERT_TRUE(estimate);
+  std::printf("drive 1.8 m: drifted %.1f mm, %.2f deg -> localized %.2f mm, %.3f deg\n", drifted * 1000,
+              yaw_error(odometry.believed(), truth) / kDeg, position_error(estimate->pose_ground_base, truth) * 1000,
+              yaw_error(estimate->pose_ground_base, truth) / kDeg);
+  EXPECT_LT(position_error(estimate->pose_ground_base, truth), 0.01);
+  EXPECT_LT(yaw_error(estimate->pose_ground_base, truth), 0.5 * kDeg);
+  // The robot takes the estimate as its belief; its next move starts from there.
+  odometry.correct(estimate->pose_ground_base);
+  EXPECT_LT(position_error(odometry.believed(), odometry.truth()), 0.01);
 }
 
 }  // namespace

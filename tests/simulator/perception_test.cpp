@@ -20,6 +20,7 @@
 #include "simulator/perception/camera.h"
 #include "simulator/perception/tags.h"
 #include "simulator/world/scene.h"
+#include "tests/simulator/store_fixture.h"
 
 namespace restock::simulator {
 namespace {
@@ -31,19 +32,8 @@ using SimTK::Rotation;
 using SimTK::Transform;
 using SimTK::Vec3;
 
-knowledge::World default_world() {
-  reasoner::Diagnostics diag;
-  auto world = knowledge::load_world(std::string(RESTOCK_SOURCE_DIR) + "/rules/default_store/world.yaml", diag);
-  EXPECT_TRUE(world) << diag.format_all();
-  return *world;
-}
-
-CameraInfo head_camera() {
-  reasoner::Diagnostics diag;
-  auto info = perception::load_camera_info(perception::default_camera_info_file(), diag);
-  EXPECT_TRUE(info) << diag.format_all();
-  return info ? *info : CameraInfo{};
-}
+using fixture::default_world;
+using fixture::head_camera;
 
 /// Process CPU time (ms): the machine's load does not count; llvmpipe's threads do.
 double cpu_ms() {
@@ -60,47 +50,25 @@ double cpu_ms() {
 /// the stock table's view. The robot stands at the stock table's waypoint with its arm folded
 /// back and down, out of the head camera's view (the home pose's forearm and gripper hide the
 /// right half of the table).
-struct Store {
-  knowledge::World world = default_world();
-  std::vector<world::ProductSpec> specs;
-  std::unique_ptr<world::Scene> scene;
-  SimTK::State state;
-  const world::SceneRobot* robot = nullptr;
-
-  Store() {
-    const auto& stock = *world.table("stock_table");
-    const double half = world.geometry.product_size_m / 2;
-    auto on = [&](const knowledge::Table& t, double x, double y, double yaw) {
-      return world::Scene::pose_ground_table_top(t) * Transform(Rotation(yaw, SimTK::ZAxis), Vec3(x, y, half));
-    };
-    specs = {{"april_tag_cube_15", 1.0, on(stock, -0.05, -0.35, 0)},
-             {"april_tag_cube_23", 0.1, on(stock, -0.05, -0.25, 0)},
-             {"april_tag_cube_24", 0.5, on(stock, -0.05, -0.15, 0.3)},
-             {"april_tag_cube_8", 0.5, on(stock, -0.05, -0.05, 0)},
-             {"april_tag_cube_42", 0.5, on(*world.table("refrigerator_table"), 0, 0, 0)}};
-    for (auto& r : world.robots) r.start = stock.waypoint;
-    reasoner::Diagnostics diag;
-    scene = world::Scene::build(world, specs, diag);
-    EXPECT_TRUE(scene) << diag.format_all();
-    state = scene->initial_state(specs);
-    robot = &scene->robots()[0];
-    const std::vector<double> folded = {0, -2.0, 2.8, 0, SimTK::Pi - 1.3, 0};
-    for (std::size_t i = 0; i < folded.size(); ++i)
-      model::set_joint_q(scene->matter, state, robot->model.joints[robot->arm_joints[i]], folded[i]);
-    scene->system.realize(state, SimTK::Stage::Position);
-  }
+struct Store : fixture::RobotAtTable {
+  Store() : Store(default_world()) {}
+  explicit Store(knowledge::World w)
+      : RobotAtTable(w,
+                     {{"april_tag_cube_15", 1.0, fixture::on_table(w, "stock_table", -0.05, -0.35)},
+                      {"april_tag_cube_23", 0.1, fixture::on_table(w, "stock_table", -0.05, -0.25)},
+                      {"april_tag_cube_24", 0.5, fixture::on_table(w, "stock_table", -0.05, -0.15, 0.3)},
+                      {"april_tag_cube_8", 0.5, fixture::on_table(w, "stock_table", -0.05, -0.05)},
+                      {"april_tag_cube_42", 0.5, fixture::on_table(w, "refrigerator_table", 0, 0)}},
+                     "stock_table") {}
   Transform truth(const std::string& tag) const { return scene->pose_ground_product(state, *scene->product(tag)); }
   Vec3 table_point(double x, double y) const {
     return world::Scene::pose_ground_table_top(*world.table("stock_table")) * Vec3(x, y, 0);
   }
   /// Points the head at a ground point; returns the camera's pose.
   Transform aim(const Vec3& target) {
-    perception::HeadAim a = perception::aim_head(*scene, state, *robot, target);
-    EXPECT_TRUE(a.reachable) << a.error_rad;
-    model::set_joint_q(scene->matter, state, robot->model.joints[robot->head_pan], a.pan);
-    model::set_joint_q(scene->matter, state, robot->model.joints[robot->head_tilt], a.tilt);
-    scene->system.realize(state, SimTK::Stage::Position);
-    return *perception::pose_ground_camera(*scene, state, *robot);
+    auto [X, reachable] = aim_at(target);
+    EXPECT_TRUE(reachable);
+    return X;
   }
 };
 
