@@ -27,6 +27,10 @@ if(SIMULATOR_TEST_SOURCES)
                                                 restock_warnings)
   target_compile_definitions(simulator_tests PRIVATE RESTOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(simulator_tests DISCOVERY_TIMEOUT 120)
+  # A benchmark, not a test: built with the tests, run by hand (tests/benchmarks/sim/README.md).
+  add_executable(localization_bench ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/sim/localization_bench.cpp)
+  target_link_libraries(localization_bench PRIVATE restock_simulator restock_warnings)
+  target_compile_definitions(localization_bench PRIVATE RESTOCK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 
 # Regression tests on derived facts: one ctest case per folder under regression/.

@@ -180,6 +180,7 @@ struct Localizer::Impl {
   cholmod_sparse* A = nullptr;
   cholmod_factor* L = nullptr;
   int analyses = 0, factorizations = 0;
+  bool robust = true;  // evaluate() applies the Huber kernel to sightings
 
   Impl() { cholmod_start(&common); }
   ~Impl() {
@@ -245,7 +246,7 @@ struct Localizer::Impl {
     for (const auto& f : factors) {
       linearize(f, nodes, r, Ja, Jb);
       const double e2 = r.dot(f.information * r);
-      const auto [w, rho] = huber(e2, options.huber_k, f.robust);
+      const auto [w, rho] = huber(e2, options.huber_k, robust && f.robust);
       cost += rho;
       if (!g) continue;
       const Eigen::Matrix4d W = w * f.information;
@@ -261,6 +262,48 @@ struct Localizer::Impl {
       }
     }
     return cost;
+  }
+
+  /// Levenberg-Marquardt from the nodes' values: the iterations taken, or -1 when the normal
+  /// equations cannot be solved.
+  int minimize(bool robust_kernel, int max_iterations) {
+    robust = robust_kernel;
+    const int n = static_cast<int>(nodes.size());
+    Eigen::VectorXd g;
+    double cost = evaluate(&g), lambda = 1e-6;
+    int iterations = 0;
+    while (iterations < max_iterations) {
+      ++iterations;
+      bool accepted = false;
+      double step = 0, new_cost = cost;
+      const std::vector<Node> before = nodes;
+      for (int attempt = 0; attempt < 12 && !accepted; ++attempt) {
+        if (!factorize(lambda)) {
+          lambda = std::max(lambda * 10, 1e-6);
+          continue;
+        }
+        const Eigen::VectorXd delta = solve(-g);
+        if (!delta.allFinite()) return -1;
+        for (int i = 0; i < n; ++i) {
+          nodes[i].x = before[i].x + delta.segment<3>(3 * i);
+          nodes[i].x[2] = wrap_angle(nodes[i].x[2]);
+        }
+        new_cost = evaluate(nullptr);
+        if (new_cost <= cost) {
+          accepted = true;
+          step = delta.lpNorm<Eigen::Infinity>();
+          lambda = std::max(lambda / 10, 1e-12);
+        } else {
+          nodes = before;
+          lambda *= 10;
+        }
+      }
+      if (!accepted) break;  // no step lowers the cost: at the minimum to rounding
+      const double decrease = cost - new_cost;
+      cost = evaluate(&g);
+      if (step < 1e-9 || decrease <= 1e-12 * std::max(1.0, cost)) break;
+    }
+    return iterations;
   }
 
   /// Writes the blocks into A, the diagonal raised by lambda times itself (Marquardt), and
@@ -423,43 +466,16 @@ std::optional<BaseEstimate> Localizer::estimate() {
   m.factorizations = 0;
   if (m.structure_changed) m.build_structure();
   if (!m.L) return std::nullopt;
+  // Least squares first, then with the robust kernel from there: from a poor start (odometry
+  // that drifted far) every sighting is an "outlier" to Huber, whose down-weighting would make
+  // the odometry win and convergence crawl.
+  const int plain = m.minimize(false, m.options.max_iterations);
+  if (plain < 0) return std::nullopt;
+  const int robust = m.options.huber_k > 0 ? m.minimize(true, m.options.max_iterations) : 0;
+  if (robust < 0) return std::nullopt;
+  const int iterations = plain + robust;
+  const double cost = m.evaluate(nullptr);
   const int n = static_cast<int>(m.nodes.size());
-  Eigen::VectorXd g;
-  double cost = m.evaluate(&g), lambda = 1e-6;
-  int iterations = 0;
-  for (; iterations < m.options.max_iterations; ++iterations) {
-    bool accepted = false;
-    double step = 0, new_cost = cost;
-    std::vector<Node> before = m.nodes;
-    for (int attempt = 0; attempt < 12 && !accepted; ++attempt) {
-      if (!m.factorize(lambda)) {
-        lambda = std::max(lambda * 10, 1e-6);
-        continue;
-      }
-      const Eigen::VectorXd delta = m.solve(-g);
-      if (!delta.allFinite()) return std::nullopt;
-      for (int i = 0; i < n; ++i) {
-        m.nodes[i].x = before[i].x + delta.segment<3>(3 * i);
-        m.nodes[i].x[2] = wrap_angle(m.nodes[i].x[2]);
-      }
-      new_cost = m.evaluate(nullptr);
-      if (new_cost <= cost) {
-        accepted = true;
-        step = delta.lpNorm<Eigen::Infinity>();
-        lambda = std::max(lambda / 10, 1e-12);
-      } else {
-        m.nodes = before;
-        lambda *= 10;
-      }
-    }
-    if (!accepted) break;  // no step lowers the cost: at the minimum to rounding
-    const double decrease = cost - new_cost;
-    cost = m.evaluate(&g);
-    if (step < 1e-10 || decrease <= 1e-14 * std::max(1.0, cost)) {
-      ++iterations;
-      break;
-    }
-  }
   // Covariance of the latest base node: its 3 x 3 block of the inverse of the (undamped) normal
   // equations at the solution.
   if (!m.factorize(0)) return std::nullopt;
