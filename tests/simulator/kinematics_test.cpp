@@ -103,7 +103,7 @@ struct HandChain {
   Transform right() const { return gripper() * prismatic({0, 0, 0.04}, {0, -1, 0}, finger_right); }
   Transform camera() const {
     return base() * fixed({-0.15, 0.18, 0.35}) * revolute({0, 0, 0.85}, {0, 0, 1}, pan) *
-           revolute({0, 0, 0.08}, {0, 1, 0}, tilt) * fixed({0.03, 0, 0});
+           revolute({0, 0, 0.12}, {0, 1, 0}, tilt) * fixed({0.08, 0, 0});
   }
 };
 
