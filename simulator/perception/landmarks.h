@@ -7,18 +7,22 @@
 // list says: the detector marks its detections as landmarks and never as products.
 //
 // Where: the table top is covered by its slot grid (rules/slots.dl: a 0.4 m deep top holds four
-// rows at 0.1 m pitch, 2 cm from its edges), so a tag lying on it would sit under a product; and
-// the top's front edge, the side facing the waypoint, is out of the head camera's sight from the
-// waypoint (the head's own pan stage hides everything more than ~41 degrees below the horizontal,
-// and the front edge is ~46 degrees down), as is anything below it. So each table has a small
-// white sign board standing on the top's far edge, behind the last row of slots, facing the
-// waypoint (the robot's side): its tags are upright, their centres `kLandmarkHeightM` above the
-// top surface, higher than any product in front of them reaches in the camera's view, and
-// `kLandmarkInsetM` in from the corners along the edge; 586 - 2k on the left as the robot sees
-// the table (the top's +y), 585 - 2k on the right. From the waypoint the head camera sees both
-// tags of a table in one view, nearly face on (~25 degrees) at ~1.1 m. The boards are drawn, not
-// simulated: no contact, nothing the arm's motions avoid (a product in the last row stands 1.5 cm
-// clear of a board).
+// rows at 0.1 m pitch, 2 cm from its edges), so a tag lying on it would sit under a product. Each
+// table has instead a small white sign board standing on the top's far edge, behind the last row
+// of slots, facing the waypoint (the robot's side): its tags are upright, their centres
+// `kLandmarkHeightM` above the top surface, higher than any product in front of them reaches in
+// the camera's view, and `kLandmarkInsetM` in from the corners along the edge; 586 - 2k on the
+// left as the robot sees the table (the top's +y), 585 - 2k on the right. From the waypoint the
+// head camera sees both tags in one view with the table top, nearly face on (25-35 degrees) at
+// ~1.1 m. The boards are drawn, not simulated: no contact, nothing the arm's motions avoid (a
+// product in the last row stands 1.5 cm clear of a board).
+//
+// The front edge (an apron board below it, as the slab's own edge is 4 cm high, less than a tag
+// with its white ring) was measured too (tests/benchmarks/sim/localization_bench): closer (0.8-0.9
+// m) but seen 50-56 degrees below the horizontal, near the head's 60-degree limit, and at 46-56
+// degrees incidence. Its median error was lower (0.05-0.08 mm against 0.1-0.2), but from a base
+// drifted by 5-10 cm a tag was now and then missed or at the frame's edge (errors of 2-4 mm, one
+// landmark missed on a tour), where the far edge's boards were seen in every look (at most 0.84 mm).
 //
 // Size: the world's tag_size_m (45 mm by default), the same as the products' tags.
 // Tag frame as in tags.h: origin at the tag's centre, x to the right of its image, y up (ground
