@@ -22,7 +22,7 @@
 // m) but seen 50-56 degrees below the horizontal, near the head's 60-degree limit, and at 46-56
 // degrees incidence. Its median error was lower (0.05-0.08 mm against 0.1-0.2), but from a base
 // drifted by 5-10 cm a tag was now and then missed or at the frame's edge (errors of 2-4 mm, one
-// landmark missed on a tour), where the far edge's boards were seen in every look (at most 0.84 mm).
+// landmark missed on a tour), where the far edge's boards were seen in every look (at most 1.3 mm).
 //
 // Size: the world's tag_size_m (45 mm by default), the same as the products' tags.
 // Tag frame as in tags.h: origin at the tag's centre, x to the right of its image, y up (ground
