@@ -26,7 +26,7 @@ PlanarPose between(const PlanarPose& a, const PlanarPose& b);
 double wrap_angle(double rad);
 
 /// Odometry errors, per move the base is commanded to make. Every default is zero: no drift.
-/// A scenario file may set each (the keys are the field names without the unit suffix).
+/// Meant to be set from a scenario file, one key per field.
 struct OdometryDrift {
   double scale_error = 0;              // the base truly travels (1 + e) times the commanded distance
   double turn_scale_error = 0;         // and turns (1 + e) times the commanded turn
