@@ -238,10 +238,11 @@ std::optional<simulator::dispatch::ExecutionResult> execute_stage(simulator::dis
   diag.clear();
   if (!executed) return std::nullopt;
   std::cout << "\nFinal state (from the physics):\n";
-  std::vector<std::vector<std::string>> rows = {{"Product", "Rests on", "x", "y", "z", "At rest"}};
+  std::vector<std::vector<std::string>> rows = {{"Product", "Rests on", "x", "y", "z", "At rest", "Off slot mm"}};
   for (const auto& p : executed->products)
     rows.push_back({p.tag, p.place, fmt::format("{:.3f}", p.x_m), fmt::format("{:.3f}", p.y_m),
-                    fmt::format("{:.3f}", p.z_m), p.resting ? "yes" : "no"});
+                    fmt::format("{:.3f}", p.z_m), p.resting ? "yes" : "no",
+                    p.slot_error_m < 0 ? "-" : fmt::format("{:.1f}", p.slot_error_m * 1000)});
   print_aligned(std::cout, rows, "  ", true);
   std::cout << fmt::format("  {:.1f} s simulated in {:.1f} s ({:.1f}x real time), {} replan{}\n", executed->sim_seconds,
                            executed->wall_seconds, executed->sim_seconds / std::max(executed->wall_seconds, 1e-9),
@@ -342,9 +343,11 @@ bool report_stage(knowledge::Store& store, const Placements& placements, const P
     for (const auto& line : executed->log) log_text += line + "\n";
     ok = write_file(dir / "log.txt", log_text) && ok;
     nlohmann::json final_products = nlohmann::json::array();
-    for (const auto& p : executed->products)
+    for (const auto& p : executed->products) {
       final_products.push_back(
           {{"tag", p.tag}, {"table", p.place}, {"x", p.x_m}, {"y", p.y_m}, {"z", p.z_m}, {"resting", p.resting}});
+      if (p.slot_error_m >= 0) final_products.back()["slot_error_m"] = p.slot_error_m;
+    }
     nlohmann::json final_state = {{"products", final_products},
                                   {"sim_seconds", executed->sim_seconds},
                                   {"wall_seconds", executed->wall_seconds},
@@ -369,6 +372,9 @@ bool report_stage(knowledge::Store& store, const Placements& placements, const P
                             {"real_time_factor", executed->sim_seconds / std::max(executed->wall_seconds, 1e-9)},
                             {"replans", executed->replans},
                             {"max_tcp_error_m", executed->max_tcp_error_m},
+                            {"localizations", executed->localizations},
+                            {"max_belief_error_before_m", executed->max_belief_error_before_m},
+                            {"max_belief_error_after_m", executed->max_belief_error_after_m},
                             {"actions", actions}};
     if (const auto& survey = executed->survey) {
       nlohmann::json seen = nlohmann::json::array();

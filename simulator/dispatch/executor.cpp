@@ -21,6 +21,8 @@
 #include "simulator/control/controllers.h"
 #include "simulator/dispatch/eyes.h"
 #include "simulator/model/kinematics.h"
+#include "simulator/perception/landmarks.h"
+#include "simulator/perception/localization.h"
 #include "simulator/report/map.h"
 #include "simulator/report/video.h"
 #include "simulator/world/scene.h"
@@ -146,6 +148,39 @@ std::optional<Scenario> load_scenario(const std::string& path, reasoner::Diagnos
         }
         if (good) s.obstacles.push_back(box);
       }
+    } else if (key == "odometry") {
+      if (!v.IsMap()) {
+        diag.error(at(v),
+                   "'odometry' must be a map {scale_error, turn_scale_error, heading_drift_rad_per_m, "
+                   "noise_m_per_sqrt_m, noise_rad_per_sqrt_m}");
+        ok = false;
+        continue;
+      }
+      auto& d = s.odometry;
+      const std::map<std::string, double*> fields = {{"scale_error", &d.scale_error},
+                                                     {"turn_scale_error", &d.turn_scale_error},
+                                                     {"heading_drift_rad_per_m", &d.heading_drift_rad_per_m},
+                                                     {"noise_m_per_sqrt_m", &d.noise_m_per_sqrt_m},
+                                                     {"noise_rad_per_sqrt_m", &d.noise_rad_per_sqrt_m}};
+      for (const auto& f : v) {
+        const std::string k = f.first.as<std::string>();
+        auto it = fields.find(k);
+        if (it == fields.end()) {
+          diag.error(at(f.first), "unknown key '" + k +
+                                      "' of 'odometry' (expected scale_error, turn_scale_error, "
+                                      "heading_drift_rad_per_m, noise_m_per_sqrt_m, noise_rad_per_sqrt_m)");
+          ok = false;
+          continue;
+        }
+        real_number(f.second, "'" + k + "' of 'odometry'", *it->second);
+      }
+    } else if (key == "localization") {
+      try {
+        s.localization = v.as<bool>();
+      } catch (const YAML::Exception&) {
+        diag.error(at(v), "'localization' must be true or false");
+        ok = false;
+      }
     } else if (key == "weighing_noise_kg") {
       number(v, "'weighing_noise_kg'", s.weighing_noise_kg);
     } else if (key == "camera_blur_px") {
@@ -157,12 +192,14 @@ std::optional<Scenario> load_scenario(const std::string& path, reasoner::Diagnos
       if (number(v, "'seed'", seed)) s.seed = static_cast<unsigned>(seed);
     } else {
       diag.error(at(kv.first), "unknown key '" + key +
-                                   "' in the scenario (expected true_mass_kg, missing, unlisted, "
-                                   "weighing_noise_kg, camera_blur_px, camera_noise, seed)");
+                                   "' in the scenario (expected true_mass_kg, missing, unlisted, obstacles, "
+                                   "weighing_noise_kg, camera_blur_px, camera_noise, odometry, localization, "
+                                   "seed)");
       ok = false;
     }
   }
   if (!ok) return std::nullopt;
+  s.odometry.seed = s.seed;
   return s;
 }
 
@@ -176,11 +213,21 @@ constexpr double kLookSeconds = 0.5;
 // Looking around a table: a step of the base to each side, along the table's width (half a metre:
 // enough to see past a board standing in front of a product; less is not).
 constexpr double kStepAsideM = 0.5;
+// A localization this uncertain (standard deviations of position and yaw) does not replace the
+// odometry: two landmarks in view give some 4 mm and 0.23 degrees, one gives ten times that.
+constexpr double kLocalizeSigmaM = 0.01, kLocalizeSigmaRad = 0.01;
+// After localizing, a base further than this from its waypoint's pose drives there.
+constexpr double kLocalizeToleranceM = 0.003, kLocalizeToleranceRad = 0.005;
 // A pick looks this many times, half a second apart (8 s: longer than another robot's pick at the
 // same table, whose arm may be in the way), before it reports its product missing.
 constexpr int kPickLooks = 16;
 
 std::string dl_symbol(const std::string& s) { return "\"" + s + "\""; }
+
+/// A planar pose as a transform (about the vertical, on the floor).
+Transform planar3(const control::PlanarPose& p) {
+  return Transform(Rotation(p.yaw_rad, SimTK::ZAxis), Vec3(p.x_m, p.y_m, 0));
+}
 
 /// The heading of a frame's x axis about the vertical (rad).
 double yaw_of(const Rotation& rotation) {
@@ -280,6 +327,15 @@ class Executor {
   Sighting sighting(const Seen& seen);
   /// Drives `robot`'s base from where it stands to `to` (simulated; the knowledge base is not told).
   void drive(std::size_t robot, const control::PlanarPose& to);
+  /// Starts the base towards `to` (where the robot believes it is going: its odometry takes it
+  /// somewhere near); the move's duration.
+  double command_drive(std::size_t robot, const control::PlanarPose& to);
+  /// Maps a point the robot believes to be somewhere in the store's frame to where it truly is
+  /// relative to the robot: what its arm and head reach when they aim at it.
+  Transform belief_to_truth(std::size_t robot) const;
+  /// At a table: the robot looks at the table's landmarks, solves its pose graph and corrects
+  /// its belief; the move that brings its base to `target` then, if it is off (0: none needed).
+  double localize(std::size_t robot, const std::string& table, const control::PlanarPose& target);
   control::PlanarPose base_pose(std::size_t robot) const;
   /// Writes a view's annotated frame to frames/ (when frames are on); the file's name.
   std::string save_frame(const View& view, const std::string& caption);
@@ -304,13 +360,17 @@ class Executor {
 
   knowledge::Store& store_;
   reasoner::Engine& engine_;
-  const Scenario& scenario_;
+  const Scenario scenario_;  // a copy: the simulation outlives the caller's scenario
   ExecuteOptions options_;
   reasoner::Diagnostics* diag_;
   std::mt19937 rng_;
   std::unique_ptr<Eyes> eyes_;
   int frame_count_ = 0;
   std::unique_ptr<report::VideoWriter> video_;
+  std::vector<perception::Odometry> odometry_;
+  std::vector<perception::Localizer> localizers_;
+  std::vector<double> travelled_at_node_;
+  std::set<std::string> mishandled_;  // a grasp that missed it, or a release where it did not rest
   double next_video_s_ = 0;
 
   std::vector<world::ProductSpec> specs_;
@@ -520,6 +580,18 @@ bool Executor::set_up() {
   integrator_->initialize(state);
   activities_.resize(scene_->robots().size());
   queues_.resize(scene_->robots().size());
+  // Each base's odometry from its start (it knows where it starts), and its pose graph.
+  const auto landmarks = perception::table_landmarks(world);
+  for (std::size_t r = 0; r < scene_->robots().size(); ++r) {
+    const Vec3 start = scene_->robots()[r].pose_start;
+    perception::OdometryDrift drift = scenario_.odometry;
+    drift.seed += r;
+    odometry_.emplace_back(control::PlanarPose{start[0], start[1], start[2]}, drift);
+    perception::LocalizerOptions lo;
+    lo.focal_px = eyes_->camera().K(0, 0);
+    localizers_.emplace_back(landmarks, lo);
+    travelled_at_node_.push_back(0);
+  }
   if (!check_reach()) return false;
   if (!options_.run_dir.empty()) {
     trajectory_.open(fs::path(options_.run_dir) / "trajectory.csv");
@@ -711,12 +783,84 @@ void Executor::wait(double seconds) {
   }
 }
 
-void Executor::drive(std::size_t robot, const control::PlanarPose& to) {
+double Executor::command_drive(std::size_t robot, const control::PlanarPose& to) {
   const auto& g = store_.world().geometry;
-  const double duration = controllers_->targets(robot).base.move(
-      integrator_->getTime(), base_pose(robot), to, g.base_speed_mps, g.base_acceleration_mps2, g.base_turn_rate_radps);
+  const control::PlanarPose truly_to = odometry_[robot].drive(to);
+  const double duration =
+      controllers_->targets(robot).base.move(integrator_->getTime(), base_pose(robot), truly_to, g.base_speed_mps,
+                                             g.base_acceleration_mps2, g.base_turn_rate_radps);
   reinitialize();
-  wait(duration);
+  return duration;
+}
+
+void Executor::drive(std::size_t robot, const control::PlanarPose& to) { wait(command_drive(robot, to)); }
+
+Transform Executor::belief_to_truth(std::size_t robot) const {
+  return planar3(base_pose(robot)) * ~planar3(odometry_[robot].believed());
+}
+
+double Executor::localize(std::size_t robot, const std::string& table, const control::PlanarPose& target) {
+  if (!scenario_.localization) return 0;
+  auto& localizer = localizers_[robot];
+  const auto centre = perception::landmarks_centre(localizer.landmarks(), table);
+  if (!centre) return 0;
+  const auto& r = scene_->robots()[robot];
+  const std::string rname = r.name;
+  auto& odometry = odometry_[robot];
+  localizer.add_odometry(odometry.believed(), odometry.travelled_m() - travelled_at_node_[robot]);
+  travelled_at_node_[robot] = odometry.travelled_m();
+  // The head aims where the robot believes the landmarks are: between them, then at each (the
+  // arm, holding a product, may hide one of them from the first view).
+  std::vector<Vec3> aims = {*centre};
+  for (const auto& l : localizer.landmarks())
+    if (l.table == table) aims.push_back(l.pose_ground_tag.p());
+  std::set<int> ids;
+  int seen = 0;
+  for (const Vec3& aim : aims) {
+    View view = eyes_->glance(*scene_, integrator_->getState(), r, belief_to_truth(robot) * aim);
+    const Transform pose_base_camera = ~planar3(base_pose(robot)) * view.pose_ground_camera;
+    std::vector<perception::Detection> fresh;
+    for (const auto& d : view.detections)
+      if (d.landmark && !ids.count(d.id)) fresh.push_back(d), ids.insert(d.id);
+    const int added = localizer.add_sightings(fresh, pose_base_camera);
+    seen += added;
+    if (added > 0)
+      save_frame(view, fmt::format("t = {:.2f} s: {} localizes by the landmarks of '{}'", integrator_->getTime(), rname,
+                                   table));
+    if (ids.size() >= aims.size() - 1) break;
+  }
+  auto estimate = localizer.estimate();
+  if (!estimate) {
+    log(fmt::format("{}: sees no landmark of '{}': its odometry stands", rname, table));
+    return 0;
+  }
+  const control::PlanarPose truth = base_pose(robot);
+  auto off = [&](const control::PlanarPose& p) { return std::hypot(p.x_m - truth.x_m, p.y_m - truth.y_m); };
+  const double sigma_m = std::sqrt(estimate->covariance(0, 0) + estimate->covariance(1, 1));
+  const double sigma_rad = std::sqrt(estimate->covariance(2, 2));
+  if (sigma_m > kLocalizeSigmaM || sigma_rad > kLocalizeSigmaRad) {
+    // One landmark (the other hidden, by the product held) fixes the pose poorly: odometry stands.
+    log(
+        fmt::format("{}: {} landmark sightings of '{}' leave its pose uncertain (sigma {:.1f} mm, {:.2f} deg): its "
+                    "odometry stands",
+                    rname, seen, table, sigma_m * 1000, sigma_rad * 180 / SimTK::Pi));
+    return 0;
+  }
+  const double before = off(odometry.believed()), after = off(estimate->pose_ground_base);
+  odometry.correct(estimate->pose_ground_base);
+  ++result_.localizations;
+  result_.max_belief_error_before_m = std::max(result_.max_belief_error_before_m, before);
+  result_.max_belief_error_after_m = std::max(result_.max_belief_error_after_m, after);
+  const control::PlanarPose& now = estimate->pose_ground_base;
+  const double gap = std::hypot(target.x_m - now.x_m, target.y_m - now.y_m);
+  const double turn = std::abs(perception::wrap_angle(target.yaw_rad - now.yaw_rad));
+  log(fmt::format(
+      "{}: localizes by {} landmark sightings of '{}' (sigma {:.1f} mm, {:.2f} deg): its belief was "
+      "{:.1f} mm off, now {:.1f} mm; {:.1f} mm and {:.2f} deg from '{}'s pose{}",
+      rname, seen, table, sigma_m * 1000, sigma_rad * 180 / SimTK::Pi, before * 1000, after * 1000, gap * 1000,
+      turn * 180 / SimTK::Pi, table, gap > kLocalizeToleranceM || turn > kLocalizeToleranceRad ? ": corrects" : ""));
+  if (gap <= kLocalizeToleranceM && turn <= kLocalizeToleranceRad) return 0;
+  return command_drive(robot, target);
 }
 
 void Executor::point_head(std::size_t robot, const perception::HeadAim& aim, double seconds) {
@@ -760,11 +904,14 @@ Sighting Executor::sighting(const Seen& s) {
   const auto& world = store_.world();
   Sighting g;
   g.tag = s.tag;
-  const Vec3 p = s.pose_ground_product.p();
-  g.x_m = p[0], g.y_m = p[1], g.z_m = p[2], g.yaw_rad = yaw_of(s.pose_ground_product.R());
-  g.listed = listed_mass_.count(s.tag) > 0;
+  // The error against the truth is the camera's own; the robot knows the product where its
+  // belief of its own pose puts it.
   if (const world::SceneProduct* body = scene_->product(s.tag))
-    g.error_m = (p - scene_->pose_ground_product(integrator_->getState(), *body).p()).norm();
+    g.error_m = (s.pose_ground_product.p() - scene_->pose_ground_product(integrator_->getState(), *body).p()).norm();
+  const Transform believed = ~belief_to_truth(0) * s.pose_ground_product;
+  const Vec3 p = believed.p();
+  g.x_m = p[0], g.y_m = p[1], g.z_m = p[2], g.yaw_rad = yaw_of(believed.R());
+  g.listed = listed_mass_.count(s.tag) > 0;
   for (const auto& t : world.tables)
     if (on_top(t, p)) g.table = t.name;
   if (!g.table.empty()) {
@@ -825,7 +972,9 @@ std::optional<Survey> Executor::survey() {
   // The robot looks from the table's waypoint: it drives there from wherever it stands.
   auto at = answers("now_robot_at(" + dl_symbol(rname) + ", W)");
   if (at.empty() || at[0][0] != table->waypoint) {
-    drive(r, control::PlanarPose{wp->x_m, wp->y_m, wp->yaw_rad});
+    const control::PlanarPose there{wp->x_m, wp->y_m, wp->yaw_rad};
+    drive(r, there);
+    wait(localize(r, table->name, there));
     if (!at.empty()) tell("robot_position", {dl_symbol(rname), dl_symbol(at[0][0])}, false, changes);
     tell("robot_left_start", {dl_symbol(rname)}, true, changes);
     tell("robot_position", {dl_symbol(rname), dl_symbol(table->waypoint)}, true, changes);
@@ -865,7 +1014,11 @@ std::optional<Survey> Executor::survey() {
     }
     if (missing().empty()) break;
   }
-  if (stepped_aside) drive(r, control::PlanarPose{wp->x_m, wp->y_m, wp->yaw_rad});
+  if (stepped_aside) {
+    const control::PlanarPose there{wp->x_m, wp->y_m, wp->yaw_rad};
+    drive(r, there);
+    wait(localize(r, table->name, there));
+  }
   // What was seen becomes knowledge: each product where it stands (the nearest slot of its table).
   for (const auto& s : seen) {
     Sighting g = sighting(s);
@@ -906,7 +1059,7 @@ bool Executor::plan_pick(std::size_t robot) {
   };
   // Frames of the first look and the last (a robot that looks again and again saves two).
   const bool keep = a.looks == 0 || a.looks + 1 == kPickLooks;
-  View view = eyes_->look(*scene_, integrator_->getState(), r, a.believed);
+  View view = eyes_->look(*scene_, integrator_->getState(), r, belief_to_truth(robot) * a.believed);
   if (keep)
     save_frame(view, fmt::format("t = {:.2f} s: {} looks for '{}' on '{}'", integrator_->getTime(), rname, a.product,
                                  a.table));
@@ -929,7 +1082,7 @@ bool Executor::plan_pick(std::size_t robot) {
     // goes to the pose seen then; a grasp that finds nothing there reports it missing.
     log(fmt::format("{}: '{}' is not in view from here ({} views): grasps it where it was seen", rname, a.product,
                     views));
-    perceived = a.seen_before;
+    perceived = belief_to_truth(robot) * *a.seen_before;
     from_before = true;
   }
   if (!perceived && ++a.looks < kPickLooks) {
@@ -980,7 +1133,7 @@ bool Executor::plan_pick(std::size_t robot) {
   add("grip", {}, half - 0.001);
   add("lift", *q_lift, -1);
   add("weigh", {}, -1);
-  add("retract", model::arm_home_q(), -1);
+  add("retract", model::arm_carry_q(), -1);
   return true;
 }
 
@@ -1034,14 +1187,9 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     tell("robot_position", {dl_symbol(rname), dl_symbol(step.args[1])}, false, changes);
     tell("robot_left_start", {dl_symbol(rname)}, true, changes);
     evaluate();
-    const auto& g = world.geometry;
-    double duration =
-        controllers_->targets(robot).base.move(now, control::PlanarPose{from->x_m, from->y_m, from->yaw_rad},
-                                               control::PlanarPose{to->x_m, to->y_m, to->yaw_rad}, g.base_speed_mps,
-                                               g.base_acceleration_mps2, g.base_turn_rate_radps);
+    const double duration = command_drive(robot, control::PlanarPose{to->x_m, to->y_m, to->yaw_rad});
     a.phases.push_back(Phase{"drive", now + duration, {}, -1});
     a.busy = true;
-    reinitialize();
     return true;
   }
   if (step.action == "pick" && step.args.size() == 4) {
@@ -1072,7 +1220,8 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     a.look_s = look_s;
     a.phases.push_back(Phase{"look", now + look_s, {}, -1});
     a.busy = true;
-    perception::HeadAim aim = eyes_->aim(*scene_, integrator_->getState(), scene_->robots()[robot], a.believed);
+    perception::HeadAim aim =
+        eyes_->aim(*scene_, integrator_->getState(), scene_->robots()[robot], belief_to_truth(robot) * a.believed);
     point_head(robot, aim, look_s * 0.8);
     reinitialize();
     return true;
@@ -1110,7 +1259,12 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     // aligned with the table (the tool yaw nearest its present one, among the four).
     Transform tcp_now = pose_ground_tcp(robot, integrator_->getState());
     double yaw_now = yaw_of((tcp_now * targets.pose_tcp_product).R());
-    Transform want_product(Rotation(nearest_quarter_turn(table->yaw_rad, yaw_now), SimTK::ZAxis), target.p());
+    // The slot is where the map has it; the arm reaches it relative to where the robot believes
+    // it stands.
+    const Transform belief = belief_to_truth(robot);
+    target = belief * target;
+    Transform want_product(Rotation(nearest_quarter_turn(table->yaw_rad + yaw_of(belief.R()), yaw_now), SimTK::ZAxis),
+                           target.p());
     Transform tcp_place = want_product * ~targets.pose_tcp_product;
     Transform tcp_above(tcp_place.R(), tcp_place.p() + Vec3(0, 0, 0.15));
     auto q_above = solve_arm(robot, tcp_above, arm_q(robot));
@@ -1159,6 +1313,22 @@ void Executor::advance(std::size_t robot) {
   if (phase.name == "drive") {
     tell("robot_position", {dl_symbol(rname), dl_symbol(a.step.args[2])}, true, changes);
     evaluate();
+    const control::PlanarPose truth = base_pose(robot), belief = odometry_[robot].believed();
+    const double off = std::hypot(truth.x_m - belief.x_m, truth.y_m - belief.y_m);
+    if (off > 0.001)
+      log(
+          fmt::format("{}: believes it stands at ({:.3f}, {:.3f}, {:.2f} deg), truly at ({:.3f}, {:.3f}, {:.2f} deg): "
+                      "{:.1f} mm off",
+                      rname, belief.x_m, belief.y_m, belief.yaw_rad * 180 / SimTK::Pi, truth.x_m, truth.y_m,
+                      truth.yaw_rad * 180 / SimTK::Pi, off * 1000));
+    // At a table the robot localizes, and drives onto its waypoint if it is not there.
+    const knowledge::Waypoint* wp = store_.world().waypoint(a.step.args[2]);
+    for (const auto& t : store_.world().tables)
+      if (wp && t.waypoint == wp->name) {
+        const double correction = localize(robot, t.name, control::PlanarPose{wp->x_m, wp->y_m, wp->yaw_rad});
+        if (correction > 0) a.phases.push_back(Phase{"correct", now + correction, {}, -1});
+        break;
+      }
   } else if (phase.name == "look") {
     if (!plan_pick(robot)) return;
   } else if (phase.name == "descend") {
@@ -1183,6 +1353,7 @@ void Executor::advance(std::size_t robot) {
       tell("found_missing", {dl_symbol(a.product)}, true, changes);
       evaluate();
       replan_needed("the grasp of '" + a.product + "' failed");
+      mishandled_.insert(a.product);
       finish(robot, "grasp failed");
       return;
     }
@@ -1255,6 +1426,7 @@ void Executor::advance(std::size_t robot) {
       tell("found_missing", {dl_symbol(a.product)}, true, changes);
       evaluate();
       replan_needed("'" + a.product + "' did not come to rest on '" + a.table + "'");
+      mishandled_.insert(a.product);
       finish(robot, "released but not resting on " + a.table + (where.empty() ? "" : " (on " + where + ")"));
       return;
     }
@@ -1469,10 +1641,21 @@ std::optional<ExecutionResult> Executor::run(const planner::Plan& plan) {
       f.resting = v < 5e-3 && w < 5e-2;
       f.place = held.count(body->body) ? "held" : scene_->resting_place(state, *body);
       if (f.place.empty()) f.place = "unknown";
+      for (const auto& row : answers("placed_at(" + dl_symbol(tag) + ", T, S)"))
+        if (row[0] == f.place) {
+          const Vec3 slot = slot_pose(*store_.world().table(row[0]), std::stoi(row[1])).p();
+          f.slot_error_m = std::hypot(pose.p()[0] - slot[0], pose.p()[1] - slot[1]);
+        }
     }
     std::string goal = goal_table(tag);
     if (!goal.empty() && !(f.place == goal && f.resting)) all_placed = false;
     result_.products.push_back(f);
+  }
+  // A product the robot dropped or missed has no goal left (the knowledge base no longer knows
+  // where it is), but the run did not do its job.
+  for (const auto& tag : mishandled_) {
+    all_placed = false;
+    log("'" + tag + "' was mishandled: " + "a grasp missed it or it did not come to rest where released");
   }
   result_.completed = all_placed && result_.stop_reason.empty();
   result_.sim_seconds = integrator_->getTime();

@@ -16,6 +16,7 @@
 #include "planner/plan.h"
 #include "reasoner/diagnostics.h"
 #include "reasoner/knowledge/store.h"
+#include "simulator/perception/odometry.h"
 
 namespace restock::simulator::dispatch {
 
@@ -32,14 +33,17 @@ struct Scenario {
     double depth_m = 0, width_m = 0, height_m = 0;
   };
   std::vector<Obstacle> obstacles;
-  double weighing_noise_kg = 0.002;            // standard deviation of the wrist scale
-  double camera_blur_px = 0;                   // Gaussian blur of the head camera's image (sigma, pixels)
-  double camera_noise = 0;                     // its additive Gaussian noise (sigma, grey levels of 255)
-  unsigned seed = 1;                           // of the noise: runs are reproducible
+  double weighing_noise_kg = 0.002;    // standard deviation of the wrist scale
+  double camera_blur_px = 0;           // Gaussian blur of the head camera's image (sigma, pixels)
+  double camera_noise = 0;             // its additive Gaussian noise (sigma, grey levels of 255)
+  perception::OdometryDrift odometry;  // how the bases' odometry errs (default: not at all)
+  bool localization = true;            // the bases localize by the tables' landmarks
+  unsigned seed = 1;                   // of the noise: runs are reproducible
 };
 /// Reads a scenario file: {true_mass_kg: {tag: kg}, missing: [tag], unlisted: [tag], obstacles:
 /// [{table, x, y, yaw, size: [depth, width, height]}], weighing_noise_kg, camera_blur_px,
-/// camera_noise, seed}.
+/// camera_noise, odometry: {scale_error, turn_scale_error, heading_drift_rad_per_m,
+/// noise_m_per_sqrt_m, noise_rad_per_sqrt_m}, localization: bool, seed}.
 std::optional<Scenario> load_scenario(const std::string& path, reasoner::Diagnostics& diag);
 
 struct ExecuteOptions {
@@ -96,6 +100,7 @@ struct ProductFinal {
   std::string tag, place;  // a table, "floor", "held", "stock" (never moved: not in the scene) or "unknown"
   double x_m = 0, y_m = 0, z_m = 0;
   bool resting = false;
+  double slot_error_m = -1;  // placed by the robot: its centre's distance from its slot's (-1: not placed)
 };
 
 struct ExecutionResult {
@@ -109,6 +114,10 @@ struct ExecutionResult {
   int replans = 0;
   double sim_seconds = 0, wall_seconds = 0;
   double max_tcp_error_m = 0;  // the largest distance of the tool from its target at a grasp or release
+  // Localization: how many times a base localized, and the largest error of the base's belief
+  // (distance of the pose it believed from its true pose) before and after.
+  int localizations = 0;
+  double max_belief_error_before_m = 0, max_belief_error_after_m = 0;
 };
 
 /// The integrators ExecuteOptions::integrator may name.

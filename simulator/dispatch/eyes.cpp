@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "simulator/model/kinematics.h"
+#include "simulator/perception/landmarks.h"
 
 namespace restock::simulator::dispatch {
 
@@ -18,6 +19,7 @@ std::optional<perception::TagMap> product_tags(const knowledge::World& world, co
                                                reasoner::Diagnostics& diag) {
   perception::TagMap tags;
   std::map<int, std::string> by_id;
+  for (const auto& l : perception::table_landmarks(world)) by_id[l.id] = l.name();
   bool ok = true;
   for (const auto& name : products) {
     std::optional<int> id;
@@ -33,8 +35,8 @@ std::optional<perception::TagMap> product_tags(const knowledge::World& world, co
       continue;
     }
     if (auto it = by_id.find(*id); it != by_id.end() && it->second != name) {
-      diag.error({}, fmt::format("products '{}' and '{}' both carry AprilTag id {}: the robot cannot tell them apart; "
-                                 "give one another id in the world description's 'tags:' ({})",
+      diag.error({}, fmt::format("'{}' and '{}' both carry AprilTag id {}: the robot cannot tell them apart; give "
+                                 "the product another id in the world description's 'tags:' ({})",
                                  it->second, name, *id, world.file));
       ok = false;
       continue;

@@ -141,6 +141,8 @@ std::vector<double> arm_home_q() { return {0.0, -1.0, 2.3, 0.0, SimTK::Pi - 1.3,
 
 std::vector<double> arm_stow_q() { return {0.0, -2.0, 2.8, 0.0, SimTK::Pi - 1.3, 0.0}; }
 
+std::vector<double> arm_carry_q() { return {0.0, -2.0, 2.8, 0.0, SimTK::Pi - 0.8, 0.0}; }
+
 SimTK::Transform pose_base_tcp_home() {
   // The URDF's chain in the arm's plane (base x-z): shoulder at (0.15, 0.75), upper arm 0.55 at
   // q2 from vertical, forearm 0.55 at q2 + q3, then 0.24 from the wrist pitch to the TCP, down.

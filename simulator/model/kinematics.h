@@ -66,6 +66,11 @@ std::vector<double> arm_home_q();
 /// The arm waits here empty-handed, so the camera sees the table it stands at.
 std::vector<double> arm_stow_q();
 
+/// Carrying: stowed, the wrist turned so that the gripper points straight down (the TCP about
+/// x 0.05 m, z 0.66 m in base_link, over the base, below the head camera's view): the arm
+/// carries a product here, leaving the camera the table it comes to.
+std::vector<double> arm_carry_q();
+
 /// The TCP's pose in base_link at arm_home_q() (computed from the URDF's chain).
 SimTK::Transform pose_base_tcp_home();
 

@@ -14,7 +14,9 @@
 //     that of a tag seen at that distance and incidence (lateral error small, error along the
 //     line of sight growing with the square of the distance, both with the pixel noise);
 //   - a sighting of an unknown tag: its planar pose relative to the base node.
-// Sightings carry a Huber kernel, so that one bad pose (IPPE's wrong twin) cannot drag the rest.
+// Sightings carry a Huber kernel, so that one bad pose (IPPE's wrong twin) cannot drag the rest;
+// the solve converges without it first and then with it (from an odometry that drifted far every
+// sighting looks like an outlier, and the kernel would let the odometry win).
 // The normal equations' pattern is analysed once per graph structure (cholmod_analyze: fill-
 // reducing ordering and symbolic factor) and factorised numerically at every iteration.
 //

@@ -289,6 +289,30 @@ def occluded(failures, restock, tmp):
         failures.append(f"april_tag_cube_8 on {places(out)['april_tag_cube_8']['table']}")
 
 
+@case("odometry drift: localization by the tables' landmarks keeps every placement within a centimetre")
+def drift(failures, restock, tmp):
+    out = os.path.join(tmp, "drift")
+    proc = restock_run(restock, out, "--scenario", os.path.join(ROOT, "tests", "scenarios", "drift.yaml"))
+    if proc.returncode != 0:
+        failures.append(f"with localization: exit {proc.returncode}: {proc.stderr}")
+        return
+    execution = json.load(open(os.path.join(out, "summary.json")))["execution"]
+    if execution["localizations"] < 4 or execution["max_belief_error_after_m"] > 0.01:
+        failures.append(f"{execution['localizations']} localizations, the belief within "
+                        f"{execution['max_belief_error_after_m']:.4f} m after them")
+    if execution["max_belief_error_before_m"] < 0.02:
+        failures.append(f"the drift drifted only {execution['max_belief_error_before_m']:.4f} m")
+    for tag, table in TABLE_II.items():
+        p = places(out)[tag]
+        if p["table"] != table or not 0 <= p.get("slot_error_m", -1) < 0.01:
+            failures.append(f"{tag} on {p['table']}, {p.get('slot_error_m')} m from its slot")
+    out = os.path.join(tmp, "drift-off")
+    proc = restock_run(restock, out, "--scenario", os.path.join(ROOT, "tests", "scenarios", "drift_no_localization.yaml"))
+    worst = max((p.get("slot_error_m", 1.0) for p in final_state(out)["products"]), default=0)
+    if worst < 0.05:
+        failures.append(f"without localization the worst placement is {worst:.4f} m off: the drift shows nothing")
+
+
 @case("restock look: one annotated view from a waypoint, the products seen listed")
 def look(failures, restock, tmp):
     png = os.path.join(tmp, "look.png")
@@ -329,7 +353,7 @@ def main():
     restock = os.path.abspath(sys.argv[1])
     tmp = tempfile.mkdtemp(prefix="restock-sim-test-")
     try:
-        for fn in (seed, weighing, two_robots, full_table, missing, unlisted, look_around, occluded, look,
+        for fn in (seed, weighing, two_robots, full_table, missing, unlisted, look_around, occluded, drift, look,
                    bad_files):
             fn(restock, tmp)
     finally:

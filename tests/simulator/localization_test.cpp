@@ -379,11 +379,26 @@ TEST(Localization, RenderedLandmarksBringADriftedBaseBackWithinACentimetre) {
   ASSERT_TRUE(renderer) << diag.format_all();
   perception::TagDetector detector(camera, perception::detector_options(s.world));
   const auto landmarks = perception::table_landmarks(s.world);
-  const Vec3 centre = *perception::landmarks_centre(landmarks, "stock_table");
-  const PlanarPose believed{1.5, 1.0, 0};  // the waypoint, where the odometry says the base is
-  const std::vector<PlanarPose> truths = {
-      {1.53, 0.98, 2 * kDeg}, {1.47, 1.03, -3 * kDeg}, {1.52, 1.04, 1 * kDeg}, {1.5, 1.0, 0}};
-  for (const PlanarPose& truth : truths) {
+  // At the stock table from four drifted poses (one not drifted), then at each other table
+  // (their waypoints face the other way for two of them).
+  struct Case {
+    std::string table;
+    PlanarPose drift;  // in the waypoint's frame
+  };
+  const std::vector<Case> cases = {{"stock_table", {0.03, -0.02, 2 * kDeg}},
+                                   {"stock_table", {-0.03, 0.03, -3 * kDeg}},
+                                   {"stock_table", {0.02, 0.04, 1 * kDeg}},
+                                   {"stock_table", {0, 0, 0}},
+                                   {"refrigerator_table", {-0.04, -0.02, 2.5 * kDeg}},
+                                   {"bin_table", {0.02, 0.03, -2 * kDeg}},
+                                   {"shelf_table", {0.05, 0, 1.5 * kDeg}}};
+  for (const Case& c : cases) {
+    const knowledge::Table& table = *s.world.table(c.table);
+    const knowledge::Waypoint& wp = *s.world.waypoint(table.waypoint);
+    const PlanarPose believed{wp.x_m, wp.y_m, wp.yaw_rad};  // where the odometry says the base is
+    const PlanarPose truth = perception::compose(believed, c.drift);
+    const Vec3 centre = *perception::landmarks_centre(landmarks, c.table);
+    const int k = static_cast<int>(&table - s.world.tables.data());
     s.place_base(truth);
     // The robot aims its head where it believes the landmarks are: from the true base that is
     // a little off, as it would be.
@@ -404,7 +419,7 @@ TEST(Localization, RenderedLandmarksBringADriftedBaseBackWithinACentimetre) {
     for (const auto& d : detections) {
       if (!d.landmark) continue;
       landmark_ids.insert(d.id);
-      EXPECT_EQ(d.tag, "stock_table_landmark_" + std::to_string(d.id));
+      EXPECT_EQ(d.tag, c.table + "_landmark_" + std::to_string(d.id));
       const Landmark* l = perception::find_landmark(localizer.landmarks(), d.id);
       ASSERT_TRUE(l);
       EXPECT_LT(landmark_corner_error(camera, X, *l, d), 1.0) << d.id;
@@ -415,21 +430,22 @@ TEST(Localization, RenderedLandmarksBringADriftedBaseBackWithinACentimetre) {
                   d.incidence_rad / kDeg, (seen_in_base.p() - truth_in_base.p()).norm() * 1000);
       EXPECT_TRUE(localizer.add_sighting(d, camera_in_base));
     }
-    EXPECT_EQ(landmark_ids, (std::set<int>{585, 586})) << "both of the stock table's landmarks in view";
+    EXPECT_EQ(landmark_ids, (std::set<int>{585 - 2 * k, 586 - 2 * k})) << "both of the table's landmarks in view";
     // The products are the products, no landmark among them.
     std::vector<std::string> products;
     for (const auto& p : perception::products_seen(detections)) products.push_back(p.tag);
     std::sort(products.begin(), products.end());
-    EXPECT_EQ(products, (std::vector<std::string>{"april_tag_cube_15", "april_tag_cube_23", "april_tag_cube_8"}));
+    const std::vector<std::string> on_table = {"april_tag_cube_15", "april_tag_cube_23", "april_tag_cube_8"};
+    EXPECT_EQ(products, c.table == "stock_table" ? on_table : std::vector<std::string>{}) << c.table;
 
     const auto estimate = localizer.estimate();
     ASSERT_TRUE(estimate);
     const double before = position_error(believed, truth), after = position_error(estimate->pose_ground_base, truth);
     const double yaw_after = yaw_error(estimate->pose_ground_base, truth);
     std::printf(
-        "drifted %.1f mm, %.1f deg -> localized %.2f mm, %.3f deg (sigma %.2f mm, %.3f deg; %d iterations, "
-        "%.3f ms)\n",
-        before * 1000, yaw_error(believed, truth) / kDeg, after * 1000, yaw_after / kDeg,
+        "%-18s drifted %.1f mm, %.1f deg -> localized %.2f mm, %.3f deg (sigma %.2f mm, %.3f deg; %d "
+        "iterations, %.3f ms)\n",
+        c.table.c_str(), before * 1000, yaw_error(believed, truth) / kDeg, after * 1000, yaw_after / kDeg,
         std::sqrt(estimate->covariance(0, 0) + estimate->covariance(1, 1)) * 1000,
         std::sqrt(estimate->covariance(2, 2)) / kDeg, estimate->iterations, estimate->solve_ms);
     EXPECT_LT(after, 0.01);
