@@ -3,6 +3,8 @@
 #pragma once
 
 #include <functional>
+#include <ostream>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -29,6 +31,10 @@ struct Solution;
 struct SearchOptions;
 }  // namespace restock::planner
 
+namespace restock::simulator::dispatch {
+struct Sighting;
+}  // namespace restock::simulator::dispatch
+
 namespace restock::queries {
 
 /// Prints a solution's statistics and outcome to standard error; returns the exit code for it.
@@ -44,6 +50,10 @@ Runner add_plan_command(CLI::App& app);
 Runner add_validate_command(CLI::App& app);
 Runner add_run_command(CLI::App& app);
 Runner add_look_command(CLI::App& app);
+
+/// What the robot's camera saw, one row a product (tag, table, slot, pose, listed, error):
+/// `restock look` and `restock run` print it alike.
+void print_sightings(std::ostream& out, const std::vector<simulator::dispatch::Sighting>& seen);
 Runner add_repl_command(CLI::App& app);
 
 }  // namespace restock::queries

@@ -64,18 +64,20 @@ int look(const LookOptions& o) {
   if (!seen) return kInputError;
   std::cout << fmt::format("From '{}', looking at '{}': {} product{} seen, frame in {}\n", waypoint, table,
                            seen->size(), seen->size() == 1 ? "" : "s", o.out);
-  if (!seen->empty()) {
-    std::vector<std::vector<std::string>> rows = {{"Tag", "On", "Slot", "x", "y", "z", "Listed", "Error mm"}};
-    for (const auto& g : *seen)
-      rows.push_back({g.tag, g.table.empty() ? "-" : g.table, g.slot < 0 ? "-" : std::to_string(g.slot),
-                      fmt::format("{:.3f}", g.x_m), fmt::format("{:.3f}", g.y_m), fmt::format("{:.3f}", g.z_m),
-                      g.listed ? "yes" : "no", fmt::format("{:.1f}", g.error_m * 1000)});
-    print_aligned(std::cout, rows, "  ", true);
-  }
+  if (!seen->empty()) print_sightings(std::cout, *seen);
   return kOk;
 }
 
 }  // namespace
+
+void print_sightings(std::ostream& out, const std::vector<simulator::dispatch::Sighting>& seen) {
+  std::vector<std::vector<std::string>> rows = {{"Tag", "On", "Slot", "x", "y", "z", "Listed", "Error mm"}};
+  for (const auto& g : seen)
+    rows.push_back({g.tag, g.table.empty() ? "-" : g.table, g.slot < 0 ? "-" : std::to_string(g.slot),
+                    fmt::format("{:.3f}", g.x_m), fmt::format("{:.3f}", g.y_m), fmt::format("{:.3f}", g.z_m),
+                    g.listed ? "yes" : "no", fmt::format("{:.1f}", g.error_m * 1000)});
+  print_aligned(out, rows, "  ", true);
+}
 
 Runner add_look_command(CLI::App& app) {
   auto o = std::make_shared<LookOptions>();

@@ -217,12 +217,7 @@ std::optional<simulator::dispatch::Survey> look_stage(simulator::dispatch::Simul
   std::cout << fmt::format("Looking: {} at '{}' looks over '{}' ({} view{}, {:.1f} s simulated):\n", survey->robot,
                            survey->waypoint, survey->table, survey->views, survey->views == 1 ? "" : "s",
                            survey->seconds);
-  std::vector<std::vector<std::string>> rows = {{"Tag", "On", "Slot", "x", "y", "z", "Listed", "Error mm"}};
-  for (const auto& g : survey->seen)
-    rows.push_back({g.tag, g.table.empty() ? "-" : g.table, g.slot < 0 ? "-" : std::to_string(g.slot),
-                    fmt::format("{:.3f}", g.x_m), fmt::format("{:.3f}", g.y_m), fmt::format("{:.3f}", g.z_m),
-                    g.listed ? "yes" : "no", fmt::format("{:.1f}", g.error_m * 1000)});
-  print_aligned(std::cout, rows, "  ", true);
+  print_sightings(std::cout, survey->seen);
   for (const auto& tag : survey->not_seen)
     std::cout << "  not seen: '" << tag << "' (listed, looked for, not on '" << survey->table << "')\n";
   std::cout << "\n";
