@@ -280,6 +280,12 @@ bool Engine::Impl::read_fact_file(std::uint32_t r, const IoDirective& d) {
     if (const std::string* p = d.param("filename")) name = *p;
     fs::path full = fs::path(name).is_absolute() ? fs::path(name) : fs::path(fact_dir) / name;
     path = full.lexically_normal().string();
+    std::error_code ec;
+    if (fs::is_directory(full, ec)) {
+      // An ifstream opens a folder and reads nothing: the relation would be silently empty.
+      diag.error(d.location, "fact file '" + path + "' for relation '" + s.name + "' is a folder, not a file");
+      return false;
+    }
     file = std::make_unique<std::ifstream>(path);
     if (!*file) {
       diag.error(d.location, "cannot open fact file '" + path + "' for relation '" + s.name + "'");
@@ -312,11 +318,11 @@ bool Engine::Impl::read_fact_file(std::uint32_t r, const IoDirective& d) {
       std::size_t end = s.types.empty() ? line.size() : line.find(delimiter, start);
       std::string_view text(line.data() + start, (end == std::string::npos ? line.size() : end) - start);
       if (field < s.types.size()) {
-        if (!parse_value(text, s.types[field], symbols, t[field]))
-          fail(static_cast<std::uint32_t>(start + 1),
-               "malformed row for '" + s.name + "': field " + std::to_string(field + 1) + " ('" + std::string(text) +
-                   "') is not a" + (s.types[field] == BaseType::Unsigned ? "n " : " ") +
-                   base_type_name(s.types[field]));
+        std::string why;
+        if (!parse_value(text, s.types[field], symbols, t[field], &why))
+          fail(static_cast<std::uint32_t>(start + 1), "malformed row for '" + s.name + "': field " +
+                                                          std::to_string(field + 1) + " ('" + std::string(text) +
+                                                          "') " + why);
       }
       ++field;
       if (end == std::string::npos || s.types.empty()) break;
@@ -531,12 +537,13 @@ bool Engine::Impl::fields_to_tuple(const std::string& relation, const std::vecto
     return false;
   }
   tuple.resize(fields.size());
-  for (std::size_t i = 0; i < fields.size(); ++i)
-    if (!parse_value(fields[i], s.types[i], symbols, tuple[i])) {
-      diag.error({}, "field " + std::to_string(i + 1) + " ('" + fields[i] + "') of '" + relation + "' is not a " +
-                         base_type_name(s.types[i]));
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    std::string why;
+    if (!parse_value(fields[i], s.types[i], symbols, tuple[i], &why)) {
+      diag.error({}, "field " + std::to_string(i + 1) + " ('" + fields[i] + "') of '" + relation + "' " + why);
       return false;
     }
+  }
   return true;
 }
 

@@ -6,6 +6,8 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "reasoner/value.h"
+
 namespace restock::reasoner {
 
 namespace {
@@ -954,6 +956,10 @@ class Parser {
     try {
       if (t.kind == Tok::Float) {
         e.kind = Expr::Kind::FloatLit;
+        // The same rule as a float field of a fact file: finite as a 32-bit float.
+        Value checked = 0;
+        std::string why = read_numeric(t.text, BaseType::Float, checked);
+        if (!why.empty()) fail_at(at, "float '" + t.text + "' " + why);
         e.real = std::stod(t.text);
         return e;
       }

@@ -1,5 +1,6 @@
 #include "reasoner/value.h"
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -72,42 +73,122 @@ std::string format_literal(Value v, BaseType type, const SymbolTable& symbols) {
   return out + "\"";
 }
 
-bool parse_value(std::string_view field, BaseType type, SymbolTable& symbols, Value& out) {
+namespace {
+
+bool all_digits(std::string_view s, int base) {
+  if (s.empty()) return false;
+  for (char c : s) {
+    bool ok = base == 16  ? std::isxdigit(static_cast<unsigned char>(c)) != 0
+              : base == 2 ? (c == '0' || c == '1')
+                          : std::isdigit(static_cast<unsigned char>(c)) != 0;
+    if (!ok) return false;
+  }
+  return true;
+}
+
+// A decimal float literal: digits, then '.' and digits and/or an exponent (at least one of them).
+bool is_decimal_float(std::string_view s) {
+  std::size_t i = 0;
+  auto digits = [&] {
+    std::size_t b = i;
+    while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i]))) ++i;
+    return i > b;
+  };
+  if (!digits()) return false;
+  bool fraction = false, exponent = false;
+  if (i < s.size() && s[i] == '.') {
+    ++i;
+    if (!digits()) return false;
+    fraction = true;
+  }
+  if (i < s.size() && (s[i] == 'e' || s[i] == 'E')) {
+    ++i;
+    if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
+    if (!digits()) return false;
+    exponent = true;
+  }
+  return i == s.size() && (fraction || exponent);
+}
+
+const char* type_article(BaseType type) { return type == BaseType::Unsigned ? "an " : "a "; }
+
+}  // namespace
+
+std::string read_numeric(std::string_view text, BaseType type, Value& out) {
+  std::string not_one = std::string("is not ") + type_article(type) + base_type_name(type);
+  if (text.empty()) return not_one + " (empty)";
+  for (char c : text)
+    if (std::isspace(static_cast<unsigned char>(c))) return not_one + " (a number has no blanks in or around it)";
+  std::string_view body = text;
+  bool negative = body.front() == '-';
+  if (negative) body.remove_prefix(1);
+  if (text.front() == '+') return not_one + " (no '+' sign: write the digits)";
+  int base = 10;
+  if (body.size() > 2 && body[0] == '0' && (body[1] == 'x' || body[1] == 'b')) {
+    base = body[1] == 'x' ? 16 : 2;
+    body.remove_prefix(2);
+  }
+  if (all_digits(body, base)) {
+    if (negative && type == BaseType::Unsigned) return not_one + " (a negative value in an unsigned column)";
+    std::uint64_t magnitude = 0;
+    auto r = std::from_chars(body.data(), body.data() + body.size(), magnitude, base);
+    bool huge = r.ec != std::errc();
+    switch (type) {
+      case BaseType::Number:
+        if (huge || magnitude > (negative ? 2147483648ULL : 2147483647ULL))
+          return "is out of range for a number (32-bit signed: -2147483648 to 2147483647)";
+        out = from_number(static_cast<std::int32_t>(negative ? -static_cast<std::int64_t>(magnitude)
+                                                             : static_cast<std::int64_t>(magnitude)));
+        return "";
+      case BaseType::Unsigned:
+        if (huge || magnitude > 4294967295ULL) return "is out of range for an unsigned (32-bit: 0 to 4294967295)";
+        out = static_cast<Value>(magnitude);
+        return "";
+      case BaseType::Float: {
+        float f = 0;
+        if (base == 10) {
+          auto rf = std::from_chars(body.data(), body.data() + body.size(), f);
+          if (rf.ec != std::errc()) return "is out of range for a 32-bit float (largest about 3.40282347e+38)";
+        } else {
+          if (huge) return "is out of range for a 32-bit float (largest about 3.40282347e+38)";
+          f = static_cast<float>(static_cast<double>(magnitude));
+        }
+        out = from_float(negative ? -f : f);
+        return "";
+      }
+      case BaseType::Symbol: break;
+    }
+    return not_one;
+  }
+  if (base == 10 && is_decimal_float(body)) {
+    if (type != BaseType::Float)
+      return not_one + " (a float in " + type_article(type) + base_type_name(type) + " column)";
+    float f = 0;
+    auto r = std::from_chars(body.data(), body.data() + body.size(), f);
+    if (r.ec == std::errc::result_out_of_range) {
+      // from_chars says out of range for an overflow and for a non-zero value that rounds to zero.
+      return "is out of range for a 32-bit float (largest about 3.40282347e+38, smallest non-zero about "
+             "1.40129846e-45)";
+    }
+    if (r.ec != std::errc() || r.ptr != body.data() + body.size()) return not_one;
+    out = from_float(negative ? -f : f);
+    return "";
+  }
+  std::string lower;
+  for (char c : body) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (type == BaseType::Float && (lower == "nan" || lower == "inf" || lower == "infinity"))
+    return not_one + " (nan and inf are not float literals)";
+  return not_one;
+}
+
+bool parse_value(std::string_view field, BaseType type, SymbolTable& symbols, Value& out, std::string* why) {
   if (type == BaseType::Symbol) {
     out = symbols.intern(field);
     return true;
   }
-  // Trim surrounding blanks: they are never part of a number.
-  while (!field.empty() && (field.front() == ' ')) field.remove_prefix(1);
-  while (!field.empty() && (field.back() == ' ')) field.remove_suffix(1);
-  if (field.empty()) return false;
-  const char* b = field.data();
-  const char* e = b + field.size();
-  if (type == BaseType::Float) {
-    std::string copy(field);
-    char* end = nullptr;
-    double d = std::strtod(copy.c_str(), &end);
-    if (end != copy.c_str() + copy.size()) return false;
-    out = from_float(static_cast<float>(d));
-    return true;
-  }
-  int base = 10;
-  if (field.size() > 2 && field[0] == '0' && (field[1] == 'x' || field[1] == 'b')) {
-    base = field[1] == 'x' ? 16 : 2;
-    b += 2;
-  }
-  if (type == BaseType::Number) {
-    std::int32_t n = 0;
-    auto r = std::from_chars(b, e, n, base);
-    if (r.ec != std::errc() || r.ptr != e) return false;
-    out = from_number(n);
-    return true;
-  }
-  std::uint32_t u = 0;
-  auto r = std::from_chars(b, e, u, base);
-  if (r.ec != std::errc() || r.ptr != e) return false;
-  out = u;
-  return true;
+  std::string reason = read_numeric(field, type, out);
+  if (why) *why = reason;
+  return reason.empty();
 }
 
 int compare_values(Value a, Value b, BaseType type, const SymbolTable& symbols) {

@@ -54,8 +54,16 @@ std::string format_value(Value v, BaseType type, const SymbolTable& symbols);
 std::string format_display(Value v, BaseType type, const SymbolTable& symbols);
 /// The value as it is written in a program (symbols quoted, floats as format_display).
 std::string format_literal(Value v, BaseType type, const SymbolTable& symbols);
-/// Parses a field of a fact file; false when it does not read as the type.
-bool parse_value(std::string_view field, BaseType type, SymbolTable& symbols, Value& out);
+/// Reads a numeric literal as a value of a number, unsigned or float column, by the one rule of
+/// programs and fact files (reasoner/README.md, "Numbers"): `-`? then decimal digits, `0x` hex or
+/// `0b` binary digits for any numeric column, or a decimal with a fraction and/or an exponent for a
+/// float column; no blanks, no `+`, no `nan`/`inf`; the value must fit the column (32 bits; a float
+/// must be finite and a non-zero literal must not round to zero). Returns "" when it reads, otherwise
+/// why not ("is out of range for a 32-bit float", ...), to follow "'TEXT' ".
+std::string read_numeric(std::string_view text, BaseType type, Value& out);
+/// Parses a field of a fact file (symbols as they are, numbers by read_numeric); false when it does
+/// not read as the type, with the reason in `why` when given.
+bool parse_value(std::string_view field, BaseType type, SymbolTable& symbols, Value& out, std::string* why = nullptr);
 /// Three-way comparison by the type's order (symbols: by their text).
 int compare_values(Value a, Value b, BaseType type, const SymbolTable& symbols);
 
