@@ -243,6 +243,18 @@ void Repl::whynot(const std::string& atom_text) {
 
 void Repl::update(const std::string& fact, bool assert_it) {
   std::string text = strip_dot(fact);
+  if (assert_it && store_) {
+    // A fact of the store's input is checked as its loader checks it (products.tsv's rows).
+    auto fields = engine_->fact_fields(text);
+    if (!fields) {
+      flush_diagnostics();
+      return;
+    }
+    if (std::string problem = knowledge::Store::fact_problem(fields->first, fields->second); !problem.empty()) {
+      err_ << "error: " << text << ": " << problem << " (as a product list checks it); not asserted\n";
+      return;
+    }
+  }
   bool ok = assert_it ? engine_->add_fact(text) : engine_->retract_fact(text);
   if (!ok) {
     flush_diagnostics();

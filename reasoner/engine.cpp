@@ -875,6 +875,17 @@ bool Engine::add_fact(const std::string& relation, const std::vector<std::string
   return impl_->add(rel, t);
 }
 
+std::optional<std::pair<std::string, std::vector<std::string>>> Engine::fact_fields(const std::string& atom_text) {
+  if (!impl_->prepared && !impl_->prepare()) return std::nullopt;
+  std::uint32_t rel;
+  auto t = impl_->ground_atom(atom_text, rel, false, nullptr);
+  if (!t) return std::nullopt;
+  const RelationSchema& s = impl_->schema(rel);
+  std::vector<std::string> fields;
+  for (std::size_t i = 0; i < t->size(); ++i) fields.push_back(format_value((*t)[i], s.types[i]));
+  return std::make_pair(s.name, fields);
+}
+
 bool Engine::retract_fact(const std::string& atom_text) {
   if (!impl_->prepared && !impl_->prepare()) return false;
   std::uint32_t rel;

@@ -6,6 +6,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "reasoner/analysis.h"
@@ -75,6 +76,10 @@ class Engine {
   /// Adds an input fact given as fact-file fields (symbols unquoted). `origin` says where it came
   /// from in explanations (e.g. "products.tsv:4").
   bool add_fact(const std::string& relation, const std::vector<std::string>& fields, const std::string& origin = "");
+  /// Reads a ground atom as its relation and its fields as a fact file holds them (symbols
+  /// unquoted), so the caller can check a fact before adding it; nullopt (with a diagnostic) when
+  /// the atom is not a ground atom of a declared relation.
+  std::optional<std::pair<std::string, std::vector<std::string>>> fact_fields(const std::string& atom_text);
   /// Retracts an input fact; false (with a diagnostic) when it is not an input fact.
   bool retract_fact(const std::string& atom_text);
   bool retract_fact(const std::string& relation, const std::vector<std::string>& fields);

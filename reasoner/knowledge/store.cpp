@@ -55,10 +55,36 @@ class YamlReader {
     ok = false;
   }
 
-  /// Checks that a map has only the keys given.
-  void only_keys(const YAML::Node& map, std::initializer_list<const char*> keys, const std::string& what) {
+  /// The text of a map's key; a key that is a list or a map is an error ("" then).
+  std::string key(const YAML::Node& k) {
+    std::string text = k.IsScalar() ? k.as<std::string>() : "";
+    if (text.empty()) error(k, k.IsScalar() ? "an empty key" : "a key must be a name, not a list or a map");
+    return text;
+  }
+
+  /// Reports a key the map has twice (YAML parsers keep the first or the last without a word);
+  /// `entry` names what the key stands for ("waypoint" gives "waypoint 'wp0' is described twice").
+  void unique_keys(const YAML::Node& map, const std::string& what, const std::string& entry = "") {
+    std::map<std::string, YAML::Node> first;
     for (const auto& kv : map) {
+      if (!kv.first.IsScalar()) continue;
       std::string key = kv.first.as<std::string>();
+      auto [it, fresh] = first.emplace(key, kv.first);
+      if (fresh) continue;
+      SourceLocation was = at(it->second);
+      std::string where =
+          " (first at line " + std::to_string(was.line) + ", column " + std::to_string(was.column) + ")";
+      error(kv.first, entry.empty() ? "key '" + key + "' appears twice in " + what + where
+                                    : entry + " '" + key + "' is described twice in " + what + where);
+    }
+  }
+
+  /// Checks that a map has only the keys given, each once.
+  void only_keys(const YAML::Node& map, std::initializer_list<const char*> keys, const std::string& what) {
+    unique_keys(map, what);
+    for (const auto& kv : map) {
+      std::string key = this->key(kv.first);
+      if (key.empty()) continue;
       bool known = false;
       for (const char* k : keys) known = known || key == k;
       if (!known) {
@@ -138,6 +164,11 @@ class YamlReader {
 };
 
 std::optional<YAML::Node> parse_yaml(const std::string& path, Diagnostics& diag) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    diag.error(SourceLocation{std::make_shared<const std::string>(path), 0, 0}, "is a folder, not a YAML file");
+    return std::nullopt;
+  }
   std::ifstream in(path);
   if (!in) {
     diag.error(SourceLocation{std::make_shared<const std::string>(path), 0, 0}, "cannot read file");
@@ -152,6 +183,11 @@ std::optional<YAML::Node> parse_yaml(const std::string& path, Diagnostics& diag)
     diag.error(SourceLocation{std::make_shared<const std::string>(path), static_cast<std::uint32_t>(e.mark.line + 1),
                               static_cast<std::uint32_t>(e.mark.column + 1)},
                "YAML syntax error: " + e.msg);
+    return std::nullopt;
+  } catch (const YAML::Exception& e) {
+    diag.error(SourceLocation{std::make_shared<const std::string>(path), static_cast<std::uint32_t>(e.mark.line + 1),
+                              static_cast<std::uint32_t>(e.mark.column + 1)},
+               "cannot read the YAML: " + e.msg);
     return std::nullopt;
   }
 }
@@ -225,7 +261,7 @@ void read_geometry(YamlReader& y, const YAML::Node& doc, const std::string& path
                     ? std::vector<std::string>{"approach", "descend", "grip", "lift", "weigh", "retract"}
                     : std::vector<std::string>{"approach", "descend", "release", "retract"};
             for (const auto& kv : a) {
-              std::string phase = kv.first.as<std::string>();
+              std::string phase = y.key(kv.first);
               if (std::find(known.begin(), known.end(), phase) == known.end()) {
                 std::string list;
                 for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
@@ -270,9 +306,12 @@ std::optional<World> load_world(const std::string& path, Diagnostics& diag) {
   if (!wps || !wps.IsMap()) {
     y.error(wps ? wps : *doc, "the world needs 'waypoints': a map from waypoint name to {x, y, yaw}");
   } else {
+    y.unique_keys(wps, "'waypoints'", "waypoint");
+    std::set<std::string> seen;
     for (const auto& kv : wps) {
       Waypoint p;
-      p.name = kv.first.as<std::string>();
+      p.name = y.key(kv.first);
+      if (p.name.empty()) continue;
       std::string what = "waypoint '" + p.name + "'";
       if (!kv.second.IsMap()) {
         y.error(kv.second, what + " must be a map {x, y, yaw}");
@@ -282,7 +321,7 @@ std::optional<World> load_world(const std::string& path, Diagnostics& diag) {
       y.number(kv.second, "x", p.x_m, true, what);
       y.number(kv.second, "y", p.y_m, true, what);
       y.number(kv.second, "yaw", p.yaw_rad, false, what);
-      w.waypoints.push_back(p);
+      if (seen.insert(p.name).second) w.waypoints.push_back(p);
     }
   }
   YAML::Node tables = (*doc)["tables"];
@@ -388,29 +427,118 @@ std::optional<World> load_world(const std::string& path, Diagnostics& diag) {
   return w;
 }
 
+namespace {
+
+/// Where a line's text is not UTF-8: the byte offset of the first bad byte, or npos.
+std::size_t invalid_utf8_at(const std::string& s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    auto c = static_cast<unsigned char>(s[i]);
+    std::size_t len = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
+    if (len == 0 || c == 0xC0 || c == 0xC1 || c > 0xF4 || i + len > s.size()) return i;
+    for (std::size_t k = 1; k < len; ++k)
+      if ((static_cast<unsigned char>(s[i + k]) >> 6) != 0x2) return i;
+    if (len == 3 && c == 0xE0 && static_cast<unsigned char>(s[i + 1]) < 0xA0) return i;   // overlong
+    if (len == 3 && c == 0xED && static_cast<unsigned char>(s[i + 1]) >= 0xA0) return i;  // surrogate
+    if (len == 4 && c == 0xF0 && static_cast<unsigned char>(s[i + 1]) < 0x90) return i;   // overlong
+    if (len == 4 && c == 0xF4 && static_cast<unsigned char>(s[i + 1]) >= 0x90) return i;  // beyond U+10FFFF
+    i += len;
+  }
+  return std::string::npos;
+}
+
+}  // namespace
+
+std::string weight_problem(const std::string& text, double& weight_kg) {
+  // The knowledge base's weights are float columns: the text must read as one (reasoner's rule for
+  // numbers); the double keeps the text's own digits for the simulator and the reports.
+  reasoner::Value v = 0;
+  if (!reasoner::read_numeric(text, reasoner::BaseType::Float, v).empty())
+    return "weight '" + text + "' is not a number of kilograms";
+  weight_kg = std::strtod(text.c_str(), nullptr);
+  if (text.compare(0, 2, "0x") == 0 || text.compare(0, 2, "0b") == 0 || text.compare(0, 3, "-0x") == 0 ||
+      text.compare(0, 3, "-0b") == 0)
+    weight_kg = reasoner::as_float(v);
+  if (reasoner::as_float(v) < 0) return "weight " + text + " kg is negative";
+  return "";
+}
+
 std::vector<ProductRow> load_products(const std::string& path, Diagnostics& diag, std::vector<RejectedRow>& rejected) {
   std::vector<ProductRow> rows;
-  std::ifstream in(path);
   auto file = std::make_shared<const std::string>(path);
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    diag.error(SourceLocation{file, 0, 0},
+               "the product list is a folder, not a file (tab-separated: tag, class, weight_kg)");
+    return rows;
+  }
+  std::ifstream in(path, std::ios::binary);
   if (!in) {
     diag.error(SourceLocation{file, 0, 0}, "cannot read the product list");
     return rows;
   }
-  std::string line;
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (text.size() >= 2 && ((text[0] == '\xFF' && text[1] == '\xFE') || (text[0] == '\xFE' && text[1] == '\xFF'))) {
+    diag.error(SourceLocation{file, 1, 1}, "the product list is UTF-16 text; save it as UTF-8");
+    return rows;
+  }
+  {
+    // Messages quote the lines: bytes that are not UTF-8 text are quoted as '?', in their columns.
+    std::string quoted = text;
+    for (std::size_t i = 0; i < quoted.size();) {
+      std::size_t end = quoted.find_first_of("\r\n", i);
+      if (end == std::string::npos) end = quoted.size();
+      std::string line = quoted.substr(i, end - i);
+      for (std::size_t bad; (bad = invalid_utf8_at(line)) != std::string::npos;) line[bad] = '?';
+      std::replace(line.begin(), line.end(), '\0', '?');
+      quoted.replace(i, end - i, line);
+      i = end + 1;
+    }
+    diag.remember_source(path, quoted);
+  }
+  // A UTF-8 byte order mark is not part of the header.
+  std::size_t bom = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
+  // Lines end in LF, CR LF or a lone CR (old Mac files).
+  std::vector<std::string> lines;
+  for (std::size_t i = bom, begin = bom; i <= text.size(); ++i) {
+    if (i == text.size()) {
+      if (begin < text.size()) lines.push_back(text.substr(begin));
+      break;
+    }
+    if (text[i] != '\n' && text[i] != '\r') continue;
+    lines.push_back(text.substr(begin, i - begin));
+    if (text[i] == '\r' && i + 1 < text.size() && text[i + 1] == '\n') ++i;
+    begin = i + 1;
+  }
   std::uint32_t n = 0;
   bool header_seen = false;
   std::map<std::string, std::vector<std::uint32_t>> lines_of;
   std::map<std::string, std::string> rejected_reason;
-  while (std::getline(in, line)) {
+  for (std::string& line : lines) {
     ++n;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+    // Columns count bytes of the line as it stands in the file (after a BOM on the first).
+    std::uint32_t col0 = n == 1 ? static_cast<std::uint32_t>(bom) : 0;
+    if (std::size_t bad = invalid_utf8_at(line); bad != std::string::npos) {
+      char byte[8];
+      std::snprintf(byte, sizeof byte, "0x%02X", static_cast<unsigned char>(line[bad]));
+      diag.error(SourceLocation{file, n, col0 + static_cast<std::uint32_t>(bad + 1)},
+                 std::string("the product list is not UTF-8 text: byte ") + byte + " (the row is not read)");
+      continue;
+    }
+    if (line.find('\0') != std::string::npos) {
+      diag.error(SourceLocation{file, n, col0 + static_cast<std::uint32_t>(line.find('\0') + 1)},
+                 "a NUL byte in the product list (the row is not read)");
+      continue;
+    }
     std::string stripped = trim(line);
     if (stripped.empty() || stripped[0] == '#') continue;
     std::vector<std::string> fields;
+    std::vector<std::uint32_t> columns;  // 1-based column of each field
     std::size_t start = 0;
     while (true) {
       std::size_t tab = line.find('\t', start);
       fields.push_back(trim(line.substr(start, tab == std::string::npos ? std::string::npos : tab - start)));
+      columns.push_back(col0 + static_cast<std::uint32_t>(start + 1));
       if (tab == std::string::npos) break;
       start = tab + 1;
     }
@@ -419,7 +547,7 @@ std::vector<ProductRow> load_products(const std::string& path, Diagnostics& diag
       continue;
     }
     header_seen = true;
-    SourceLocation at{file, n, 1};
+    SourceLocation at{file, n, col0 + 1};
     const std::string& tag = fields[0];
     auto reject = [&](const std::string& reason) {
       diag.error(at, reason + (tag.empty() ? "" : " (product '" + tag + "' is not placed; it needs inspection)"));
@@ -428,27 +556,33 @@ std::vector<ProductRow> load_products(const std::string& path, Diagnostics& diag
         rejected_reason.emplace(tag, reason);
       }
     };
-    if (fields.size() != 3 || fields[1].empty() || fields[2].empty() || tag.empty()) {
-      std::size_t present = 0;
-      for (const auto& f : fields) present += !f.empty();
-      reject("malformed product row: expected 3 tab-separated fields (tag, class, weight_kg), found " +
-             std::to_string(present));
+    if (fields.size() != 3) {
+      std::string reason = "malformed product row: expected 3 tab-separated fields (tag, class, weight_kg), found " +
+                           std::to_string(fields.size());
+      if (fields.size() > 3) {
+        at.column = columns[3] - 1;  // the tab that starts the fourth field
+        if (fields.size() == 4 && fields[3].empty()) reason += " (a tab at the end of the line)";
+      }
+      reject(reason);
       continue;
     }
+    static const char* const field_names[] = {"tag", "class", "weight_kg"};
+    bool empty_field = false;
+    for (std::size_t i = 0; i < 3 && !empty_field; ++i)
+      if (fields[i].empty()) {
+        at.column = columns[i];
+        reject(std::string("malformed product row: field ") + std::to_string(i + 1) + " (" + field_names[i] +
+               ") is empty");
+        empty_field = true;
+      }
+    if (empty_field) continue;
     ProductRow row;
     row.tag = tag;
     row.class_name = fields[1];
     row.line = n;
-    char* end = nullptr;
-    row.weight_kg = std::strtod(fields[2].c_str(), &end);
-    if (end != fields[2].c_str() + fields[2].size() || !std::isfinite(row.weight_kg)) {
-      at.column = static_cast<std::uint32_t>(line.rfind(fields[2]) + 1);
-      reject("weight '" + fields[2] + "' is not a number of kilograms");
-      continue;
-    }
-    if (row.weight_kg < 0) {
-      at.column = static_cast<std::uint32_t>(line.rfind(fields[2]) + 1);
-      reject("weight " + fields[2] + " kg is negative");
+    if (std::string problem = weight_problem(fields[2], row.weight_kg); !problem.empty()) {
+      at.column = static_cast<std::uint32_t>(col0 + line.rfind(fields[2]) + 1);
+      reject(problem);
       continue;
     }
     lines_of[tag].push_back(n);
@@ -530,8 +664,15 @@ std::unique_ptr<Store> Store::open(const std::string& dir_or_manifest, Diagnosti
     }
   }
   std::string world_file, products_file;
-  if (y.text(*doc, "world", world_file, true, "the store")) world_file = resolve(world_file).string();
-  if (y.text(*doc, "products", products_file, true, "the store")) products_file = resolve(products_file).string();
+  // A folder opens as a stream that reads nothing: name the manifest's entry instead.
+  auto file_entry = [&](const char* key, std::string& out) {
+    if (!y.text(*doc, key, out, true, "the store")) return;
+    out = resolve(out).string();
+    if (fs::is_directory(out, ec))
+      y.error((*doc)[key], std::string("'") + key + "' names a folder (" + display_path(out) + "), not a file");
+  };
+  file_entry("world", world_file);
+  file_entry("products", products_file);
   if (!y.ok) return nullptr;
 
   auto world = load_world(world_file, diag);
@@ -616,6 +757,14 @@ std::unique_ptr<Store> Store::open(const std::string& dir_or_manifest, Diagnosti
   }
   move_diagnostics();
   return store;
+}
+
+std::string Store::fact_problem(const std::string& relation, const std::vector<std::string>& fields) {
+  if (relation != "product" || fields.size() != 3) return "";
+  if (fields[0].empty()) return "the tag is empty";
+  if (fields[1].empty()) return "the class is empty";
+  double kg = 0;
+  return weight_problem(fields[2], kg);
 }
 
 std::vector<Finding> Store::findings() {

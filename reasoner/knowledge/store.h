@@ -78,6 +78,11 @@ struct ProductRow {
 /// Loads a world description; errors carry file:line:col.
 std::optional<World> load_world(const std::string& path, reasoner::Diagnostics& diag);
 
+/// Checks a product's weight as the product list and the REPL's `:assert product(...)` write it:
+/// a float by the reasoner's rule for numbers, not negative. Returns "" and sets `weight_kg`, or the
+/// reason ("weight -1.0 kg is negative").
+std::string weight_problem(const std::string& text, double& weight_kg);
+
 /// Reads a product list (tab-separated: tag, class, weight_kg; '#' comments; optional header).
 /// Rows that cannot be read are reported (file and line) and, when they name a tag, returned in
 /// `rejected` with the reason so the product is inspected rather than forgotten.
@@ -113,6 +118,10 @@ class Store {
   const std::vector<ProductRow>& products() const { return products_; }
   const std::string& name() const { return name_; }
   const std::string& manifest() const { return manifest_; }
+
+  /// Why an input fact given by hand (the REPL's `:assert`) cannot be added, checked as the
+  /// loaders check the same fact (a `product` as a product list's row); "" when it can.
+  static std::string fact_problem(const std::string& relation, const std::vector<std::string>& fields);
 
   /// Integrity violations, ontology problems, products needing inspection or unplaceable.
   std::vector<Finding> findings();
