@@ -7,6 +7,41 @@
 
 namespace restock::planner {
 
+namespace {
+
+/// Names the actions (or groundings) that can never start, at their location: errors when there
+/// is no plan (they are why, or part of it), warnings for the model's own errors (a negative
+/// duration, a division by zero) when there is one.
+void report_actions_that_never_apply(const pddl::Domain& domain, const GroundTask& task, bool solved, Solution& s,
+                                     reasoner::Diagnostics& diag) {
+  auto report = [&](const reasoner::SourceLocation& at, const std::string& message) {
+    if (solved)
+      diag.warning(at, message);
+    else
+      diag.error(at, message);
+  };
+  if (!solved) {
+    for (const auto& d : domain.defects) {
+      report(d.location, d.reason);
+      s.never_apply.push_back(d.action);
+    }
+  }
+  for (const auto& l : task.left_out) {
+    if (solved && !l.model_error) continue;
+    std::string message = "action '" + l.action + "': " + std::to_string(l.groundings) +
+                          (l.groundings == 1 ? " grounding never applies: " : " groundings never apply: ");
+    message += l.examples.front();
+    for (std::size_t i = 1; i < l.examples.size(); ++i)
+      message += (i == 1 ? "; also " : ", ") + l.examples[i].substr(0, l.examples[i].find(':'));
+    if (l.groundings > l.examples.size())
+      message += " and " + std::to_string(l.groundings - l.examples.size()) + " more";
+    report(l.where, message);
+    s.never_apply.push_back(l.action);
+  }
+}
+
+}  // namespace
+
 std::optional<Solution> solve(const pddl::Domain& domain, const pddl::Problem& problem, const SearchOptions& options,
                               reasoner::Diagnostics& diag) {
   Solution s;
@@ -22,6 +57,7 @@ std::optional<Solution> solve(const pddl::Domain& domain, const pddl::Problem& p
   s.unreachable_goals = task->unreachable_goals;
   auto result = search(*task, search_options);
   s.outcome = result.outcome;
+  report_actions_that_never_apply(domain, *task, result.outcome == SearchOutcome::Solved, s, diag);
   s.search = result.stats;
   s.makespan_bound = result.makespan_bound;
   if (result.outcome == SearchOutcome::Solved) {
@@ -39,7 +75,7 @@ bool read_task(const std::string& domain_path, const std::string& problem_path, 
   ok = (problem_text ? pddl::parse_problem_string(*problem_text, problem_path, problem, diag)
                      : pddl::parse_problem_file(problem_path, problem, diag)) &&
        ok;
-  return ok && pddl::check_domain(domain, diag) && pddl::check_problem(domain, problem, diag);
+  return ok && pddl::check_domain(domain, diag, &domain.defects) && pddl::check_problem(domain, problem, diag);
 }
 
 }  // namespace restock::planner

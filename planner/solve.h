@@ -27,6 +27,9 @@ struct Solution {
   std::size_t atoms = 0, fluents = 0;
   ValidationReport validation;                                         // of the plan, when one was found
   std::vector<std::pair<std::string, std::string>> unreachable_goals;  // goal atom, why
+  // Actions that never apply (a type mismatch in a condition) or some of whose groundings never
+  // do (a negative or undefined duration): reported in diag, as errors when no plan was found.
+  std::vector<std::string> never_apply;
   double gap_percent() const { return makespan_bound > 0 ? 100.0 * (makespan / makespan_bound - 1.0) : -1.0; }
   bool valid() const { return outcome == SearchOutcome::Solved && validation.valid; }
 };

@@ -94,6 +94,17 @@ struct TimedLiteral {
   bool add = true;
 };
 
+/// Ground actions the grounder left out because their duration, fixed by the problem's static
+/// fluents, cannot be met: one entry per lifted action and reason, with a few of the groundings.
+struct LeftOutActions {
+  std::string action;              // the lifted action's name
+  reasoner::SourceLocation where;  // of its duration constraint
+  std::string reason;              // "its duration (= ?duration -10) is negative", ...
+  bool model_error = false;        // negative, contradictory or a division by zero (not an undefined fluent)
+  std::size_t groundings = 0;
+  std::vector<std::string> examples;  // "(move r1 a b)", up to three
+};
+
 struct GroundTask {
   std::vector<std::string> atom_names;    // "(robot-at robot1 wp0)"
   std::vector<std::string> fluent_names;  // "(battery robot1)"
@@ -107,6 +118,7 @@ struct GroundTask {
   // Goal atoms false in every state the relaxation reaches, each with the reason (set when the
   // goal is unreachable: the problem has no plan).
   std::vector<std::pair<std::string, std::string>> unreachable_goals;
+  std::vector<LeftOutActions> left_out;
   // The problem's objects (not the domain's constants) with the same declared type, per type with
   // two or more: where objects that might be interchangeable are looked for (search/symmetry.h).
   std::vector<std::vector<std::string>> object_kinds;

@@ -50,12 +50,15 @@ int report_solution(const planner::Solution& s, double time_limit, bool quiet) {
   switch (s.outcome) {
     case planner::SearchOutcome::Solved: break;
     case planner::SearchOutcome::TimedOut:
-      std::cerr << fmt::format("restock plan: time-out after {:g} s: no plan found\n", time_limit);
+      std::cerr << fmt::format("restock plan: time-out after {:g} s: no plan found{}\n", time_limit,
+                               s.never_apply.empty() ? "" : " (the actions above never apply)");
       return kTimeOut;
     case planner::SearchOutcome::Unsolvable:
       if (!s.unreachable_goals.empty()) {
         std::cerr << "restock plan: no plan: goals no plan can reach, even ignoring delete effects:\n";
         for (const auto& [atom, why] : s.unreachable_goals) std::cerr << "  " << atom << ": " << why << "\n";
+      } else if (!s.never_apply.empty()) {
+        std::cerr << "restock plan: no plan: the search space is exhausted, and the actions above never apply\n";
       } else {
         std::cerr << "restock plan: no plan: the search space is exhausted\n";
       }

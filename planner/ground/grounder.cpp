@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <functional>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <set>
@@ -382,6 +384,123 @@ class Grounder {
     if (kept.size() == 1) return std::move(kept.front());
     f.children = std::move(kept);
     return f;
+  }
+
+  static const char* op_text(CompareOp op) {
+    switch (op) {
+      case CompareOp::Lt: return "<";
+      case CompareOp::Le: return "<=";
+      case CompareOp::Eq: return "=";
+      case CompareOp::Ge: return ">=";
+      case CompareOp::Gt: return ">";
+    }
+    return "?";
+  }
+
+  /// The expression with the substitution's objects, as PDDL: "(/ 10 (dist a b))".
+  std::string show(const NumExpr& e, const Subst& s) {
+    switch (e.kind) {
+      case NumExpr::Kind::Number: {
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%g", e.value);
+        return buf;
+      }
+      case NumExpr::Kind::Duration: return "?duration";
+      case NumExpr::Kind::TotalTime: return "total-time";
+      case NumExpr::Kind::Fluent: {
+        std::string out = "(" + e.function;
+        for (const auto& n : names(e.args, s)) out += " " + n;
+        return out + ")";
+      }
+      default: break;
+    }
+    std::string out = e.kind == NumExpr::Kind::Add   ? "(+"
+                      : e.kind == NumExpr::Kind::Sub ? "(-"
+                      : e.kind == NumExpr::Kind::Mul ? "(*"
+                      : e.kind == NumExpr::Kind::Div ? "(/"
+                                                     : "(-";
+    for (const auto& o : e.operands) out += " " + show(o, s);
+    return out + ")";
+  }
+
+  /// The values of the static fluents an expression reads ("(dist a b) = 0", "(dist r1 b) is
+  /// undefined"); `undefined` tells whether one has no value.
+  void static_values(const NumExpr& e, const Subst& s, std::vector<std::string>& out, bool& undefined) {
+    if (e.kind == NumExpr::Kind::Fluent) {
+      std::string key = atom_key(e.function, names(e.args, s));
+      auto it = init_values_.find(key);
+      std::string text = show(e, s);
+      if (it == init_values_.end()) {
+        undefined = true;
+        text += " is undefined";
+      } else {
+        char buf[32];
+        std::snprintf(buf, sizeof buf, " = %g", it->second);
+        text += buf;
+      }
+      if (std::find(out.begin(), out.end(), text) == out.end()) out.push_back(text);
+      return;
+    }
+    for (const auto& o : e.operands) static_values(o, s, out, undefined);
+  }
+
+  /// A ground action whose duration the problem fixes (constants and static fluents) and which no
+  /// duration meets: negative, contradictory bounds, undefined (a fluent without a value, a
+  /// division by zero). The search could never start it; it is left out and recorded, so that a
+  /// failed search can name it.
+  bool leave_out_for_duration(const Action& a, const Subst& s, const GroundAction& g) {
+    if (g.duration.empty()) return false;
+    for (const auto& [op, term] : g.duration)
+      if (term.kind != NumTerm::Kind::Const) return false;
+    double lo = 0, hi = std::numeric_limits<double>::infinity();
+    std::string reason;
+    bool model_error = true;
+    const DurationConstraint* at = &a.duration.front();
+    for (std::size_t i = 0; i < g.duration.size() && reason.empty(); ++i) {
+      const auto& [op, term] = g.duration[i];
+      const DurationConstraint& dc = a.duration[i];
+      std::string text = std::string("(") + op_text(dc.op) + " ?duration " + show(dc.value, s) + ")";
+      at = &dc;
+      if (std::isnan(term.value)) {
+        std::vector<std::string> values;
+        bool undefined = false;
+        static_values(dc.value, s, values, undefined);
+        std::string list;
+        for (const auto& v : values) list += (list.empty() ? "" : ", ") + v;
+        reason = "its duration " + text + " is undefined" + (undefined ? "" : " (a division by zero)") +
+                 (list.empty() ? "" : " [" + list + "]");
+        model_error = !undefined;
+        break;
+      }
+      if (op == CompareOp::Eq) {
+        lo = std::max(lo, term.value);
+        hi = std::min(hi, term.value);
+      } else if (op == CompareOp::Ge || op == CompareOp::Gt) {
+        lo = std::max(lo, term.value);
+      } else {
+        hi = std::min(hi, term.value);
+      }
+      if (term.value < 0 && op != CompareOp::Ge && op != CompareOp::Gt) {
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%g", term.value);
+        reason = "its duration " + text + " is negative" +
+                 (dc.value.kind == NumExpr::Kind::Number ? "" : std::string(" [") + buf + "]");
+      } else if (lo > hi + 1e-9) {
+        reason = "its duration constraints cannot all hold (the last is " + text + ")";
+      }
+    }
+    if (reason.empty()) return false;
+    auto it = std::find_if(task_.left_out.begin(), task_.left_out.end(), [&](const LeftOutActions& l) {
+      return l.action == a.name && l.where.line == at->location.line && l.where.column == at->location.column &&
+             l.model_error == model_error;
+    });
+    if (it == task_.left_out.end()) {
+      task_.left_out.push_back({a.name, at->location, reason, model_error, 0, {}});
+      it = std::prev(task_.left_out.end());
+    }
+    ++it->groundings;
+    if (it->examples.size() < 3) it->examples.push_back(g.label() + ": " + reason);
+    return true;
   }
 
   NumTerm ground_term(const NumExpr& e, const Subst& s) {
@@ -787,6 +906,7 @@ std::optional<GroundTask> Grounder::run(GroundingStats* stats) {
       collect_effects(a.effect, s, none, a.durative ? When::Start : When::Start, g.start.effects, g.end.effects);
       if (!a.durative) g.end.effects.clear();
       for (const auto& dc : a.duration) g.duration.emplace_back(dc.op, ground_term(dc.value, s));
+      if (leave_out_for_duration(a, s, g)) continue;
       // Relaxed conditions: the start needs its own and the invariant's atoms.
       Formula start_relaxed;
       start_relaxed.kind = Formula::Kind::And;

@@ -124,6 +124,15 @@ struct Requirement {
   SourceLocation location;
 };
 
+/// Why an action may never apply, found by check_domain: a variable whose type can never be the
+/// one an argument of a condition or of a fluent it reads needs. The planner names these when it
+/// finds no plan.
+struct ActionDefect {
+  std::string action;
+  std::string reason;
+  SourceLocation location;
+};
+
 struct Domain {
   std::string name;
   std::string file;
@@ -135,6 +144,7 @@ struct Domain {
   std::vector<Action> actions;
   std::vector<DerivedPredicate> derived;
   SourceLocation location;
+  std::vector<ActionDefect> defects;  // filled by read_task (check_domain)
 };
 
 /// An element of `:init`.

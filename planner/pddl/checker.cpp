@@ -104,6 +104,8 @@ enum class Time {
 
 class Checker {
  public:
+  std::vector<ActionDefect>* defects = nullptr;  // where to record actions that never apply
+
   Checker(const Domain& domain, Diagnostics& diag) : domain_(domain), diag_(diag) {
     for (const Requirement& r : domain.requirements) expand_requirement(r.name, requirements_);
     if (domain.requirements.empty()) requirements_.insert("strips");
@@ -352,6 +354,9 @@ class Checker {
     check_parameters(a.params, owner_);
     scope_.clear();
     for (const TypedName& p : a.params) scope_.push_back(&p);
+    // A mismatch in the duration or the condition keeps the action from ever applying; in an
+    // effect it only makes that effect void.
+    action_ = a.name;
     if (a.durative) {
       duration_rule_ = "?duration cannot appear in its own duration constraint";
       for (const DurationConstraint& d : a.duration) num(d.value);
@@ -363,6 +368,7 @@ class Checker {
     }
     Time top = a.durative ? Time::Need : Time::None;
     condition(a.condition, top);
+    action_.clear();
     effect(a.effect, top);
   }
 
@@ -412,8 +418,10 @@ class Checker {
       if (t.is_variable) {
         // Sloppy but harmless in IPC files; the action merely never applies with such a binding.
         if (!overlap(*types, expected)) {
-          diag_.warning(t.location, "variable '" + t.name + "' of type " + type_list(*types) + " can never be " +
-                                        type_list(expected) + " as " + where + " requires");
+          std::string why = "variable '" + t.name + "' of type " + type_list(*types) + " can never be " +
+                            type_list(expected) + " as " + where + " requires";
+          diag_.warning(t.location, why);
+          if (defects && !action_.empty()) defects->push_back({action_, owner_ + " never applies: " + why, t.location});
         }
       } else if (!fits(*types, expected)) {
         error(t.location,
@@ -670,6 +678,7 @@ class Checker {
   std::string owner_;                    // what is being checked, for messages
   std::string binder_;                   // what may bind its variables, for messages
   std::string duration_rule_;            // why ?duration is wrong here; empty where it is right
+  std::string action_;                   // the action whose duration or condition is being checked
   bool in_problem_ = false;
   bool total_time_allowed_ = false;
   bool numeric_metric_ = false;
@@ -677,7 +686,11 @@ class Checker {
 
 }  // namespace
 
-bool check_domain(const Domain& domain, reasoner::Diagnostics& diag) { return Checker(domain, diag).check_domain(); }
+bool check_domain(const Domain& domain, reasoner::Diagnostics& diag, std::vector<ActionDefect>* defects) {
+  Checker checker(domain, diag);
+  checker.defects = defects;
+  return checker.check_domain();
+}
 
 bool check_problem(const Domain& domain, const Problem& problem, reasoner::Diagnostics& diag) {
   return Checker(domain, diag).check_problem(problem);

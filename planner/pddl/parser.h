@@ -17,7 +17,7 @@ bool parse_problem_string(const std::string& text, const std::string& name, Prob
 /// Static checks of a domain: undefined types, predicates and functions, arity, variables not in
 /// scope, requirements restock does not support (named as such), constructs used without the
 /// requirement that allows them.
-bool check_domain(const Domain& domain, reasoner::Diagnostics& diag);
+bool check_domain(const Domain& domain, reasoner::Diagnostics& diag, std::vector<ActionDefect>* defects = nullptr);
 /// Static checks of a problem against its domain: domain name, undefined objects, predicates and
 /// functions, arity, object types.
 bool check_problem(const Domain& domain, const Problem& problem, reasoner::Diagnostics& diag);

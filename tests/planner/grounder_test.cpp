@@ -539,15 +539,74 @@ const char* kUndefinedDuration = R"(
 )";
 
 TEST(Grounder, UndefinedValuesAreNaN) {
+  // (level) changes, so it is a fluent with an undefined initial value; (length) never changes and
+  // has no value, so the duration is undefined: the action is left out and recorded.
   GroundTask task = ground_ok(kUndefinedDuration, "(define (problem p) (:domain undef) (:init) (:goal (done)))");
-  ASSERT_EQ(task.actions.size(), 1u);
-  const GroundAction& w = task.actions[0];
-  ASSERT_EQ(w.duration.size(), 1u);
-  EXPECT_EQ(w.duration[0].second.kind, NumTerm::Kind::Const);
-  EXPECT_TRUE(std::isnan(w.duration[0].second.value));
+  EXPECT_TRUE(task.actions.empty());
+  ASSERT_EQ(task.left_out.size(), 1u);
+  EXPECT_EQ(task.left_out[0].action, "work");
+  EXPECT_FALSE(task.left_out[0].model_error);
+  EXPECT_EQ(task.left_out[0].groundings, 1u);
+  EXPECT_EQ(task.left_out[0].where.line, 8u);
+  EXPECT_EQ(task.left_out[0].examples,
+            std::vector<std::string>{"(work): its duration (= ?duration (length)) is undefined [(length) is undefined]"});
   ASSERT_EQ(task.fluent_names, std::vector<std::string>{"(level)"});
   ASSERT_EQ(task.init_fluents.size(), 1u);
   EXPECT_TRUE(std::isnan(task.init_fluents[0]));
+}
+
+// Durations the problem fixes and no duration can meet: the groundings are left out, each kind with
+// its reason; the others stay.
+TEST(Grounder, DurationsNoneCanMeetAreLeftOut) {
+  const char* domain = R"(
+(define (domain d)
+  (:requirements :typing :durative-actions :numeric-fluents :duration-inequalities)
+  (:types place)
+  (:predicates (at ?p - place))
+  (:functions (dist ?a ?b - place))
+  (:durative-action go
+    :parameters (?a ?b - place)
+    :duration (= ?duration (/ 10 (dist ?a ?b)))
+    :condition (at start (at ?a))
+    :effect (and (at start (not (at ?a))) (at end (at ?b))))
+  (:durative-action back
+    :parameters (?a ?b - place)
+    :duration (= ?duration (- (dist ?a ?b) 6))
+    :condition (at start (at ?a))
+    :effect (and (at start (not (at ?a))) (at end (at ?b))))
+  (:durative-action wait
+    :parameters (?a - place)
+    :duration (and (>= ?duration 5) (<= ?duration 2))
+    :condition (at start (at ?a))
+    :effect (at end (at ?a))))
+)";
+  GroundTask task = ground_ok(domain,
+                              "(define (problem p) (:domain d) (:objects x y - place) (:init (at x) (= (dist x y) 5) "
+                              "(= (dist y x) 0)) (:goal (at y)))");
+  std::vector<std::string> kept;
+  for (const auto& a : task.actions) kept.push_back(a.label());
+  EXPECT_EQ(kept, std::vector<std::string>{"(go x y)"});
+  ASSERT_EQ(task.left_out.size(), 5u);  // go and back also for (x, x) and (y, y): undefined
+  auto find = [&](const std::string& action, bool model_error) -> const LeftOutActions* {
+    for (const auto& l : task.left_out)
+      if (l.action == action && l.model_error == model_error) return &l;
+    return nullptr;
+  };
+  const LeftOutActions* go_zero = find("go", true);
+  ASSERT_NE(go_zero, nullptr);
+  EXPECT_EQ(go_zero->examples, std::vector<std::string>{"(go y x): its duration (= ?duration (/ 10 (dist y x))) is "
+                                                        "undefined (a division by zero) [(dist y x) = 0]"});
+  const LeftOutActions* go_undefined = find("go", false);
+  ASSERT_NE(go_undefined, nullptr);
+  EXPECT_EQ(go_undefined->groundings, 2u);  // (go x x), (go y y)
+  const LeftOutActions* back = find("back", true);
+  ASSERT_NE(back, nullptr);
+  EXPECT_EQ(back->groundings, 2u);  // (back x y) -1 and (back y x) -6
+  EXPECT_EQ(back->examples.front(), "(back x y): its duration (= ?duration (- (dist x y) 6)) is negative [-1]");
+  const LeftOutActions* wait = find("wait", true);
+  ASSERT_NE(wait, nullptr);
+  EXPECT_EQ(wait->groundings, 2u);
+  EXPECT_EQ(wait->examples.front(), "(wait x): its duration constraints cannot all hold (the last is (<= ?duration 2))");
 }
 
 // ---------------------------------------------------------------------------------------------
