@@ -2,10 +2,12 @@
 // returns become a PDDL problem for one of the restock domains.
 #pragma once
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "planner/plan.h"
 #include "reasoner/diagnostics.h"
 #include "reasoner/knowledge/store.h"
 
@@ -25,8 +27,17 @@ struct KbGoal {
 
 struct KbProblem {
   std::string pddl;                                          // the problem text
-  std::vector<KbGoal> goals;                                 // the goals it contains
+  std::vector<KbGoal> goals;                                 // the goals it contains (knowledge-base names)
   std::vector<std::pair<std::string, std::string>> skipped;  // product -> why it has no goal
+  // Every object's PDDL identifier: the knowledge base's name when it is one PDDL reads back as it
+  // is (a letter, then letters, digits, '-' and '_', lower case), otherwise one made from it
+  // ("cube,1" -> "cube_1", "Käse" -> "k_se"), unique; the problem lists the renamed ones.
+  std::map<std::string, std::string> pddl_ids;  // knowledge-base name -> PDDL identifier
+  std::map<std::string, std::string> kb_names;  // PDDL identifier -> knowledge-base name
+  /// The plan with the knowledge base's names for the PDDL identifiers (for people and the
+  /// simulator), and back (for plan files that go with the problem).
+  Plan with_kb_names(const Plan& plan) const;
+  Plan with_pddl_ids(const Plan& plan) const;
 };
 
 /// The goals of `query` (a conjunctive query whose first two variables are a product and a

@@ -32,6 +32,21 @@ std::string csv_field(const std::string& s) {
   return out + "\"";
 }
 
+/// The columns a UTF-8 text takes on a terminal: one per character, none for continuation bytes
+/// and the zero-width no-break space (a byte order mark inside a tag).
+std::size_t display_width(const std::string& s) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    auto c = static_cast<unsigned char>(s[i]);
+    if ((c & 0xC0) == 0x80) continue;
+    if (c == 0xEF && i + 2 < s.size() && static_cast<unsigned char>(s[i + 1]) == 0xBB &&
+        static_cast<unsigned char>(s[i + 2]) == 0xBF)
+      continue;
+    ++n;
+  }
+  return n;
+}
+
 }  // namespace
 
 void print_aligned(std::ostream& out, const std::vector<std::vector<std::string>>& rows, const std::string& indent,
@@ -40,13 +55,13 @@ void print_aligned(std::ostream& out, const std::vector<std::vector<std::string>
   for (const auto& r : rows)
     for (std::size_t i = 0; i < r.size(); ++i) {
       if (width.size() <= i) width.push_back(0);
-      width[i] = std::max(width[i], r[i].size());
+      width[i] = std::max(width[i], display_width(r[i]));
     }
   auto line = [&](const std::vector<std::string>& cells) {
     std::string text;
     for (std::size_t i = 0; i < cells.size(); ++i) {
       text += cells[i];
-      if (i + 1 < cells.size()) text += std::string(width[i] - cells[i].size() + 2, ' ');
+      if (i + 1 < cells.size()) text += std::string(width[i] - display_width(cells[i]) + 2, ' ');
     }
     out << indent << text << "\n";
   };

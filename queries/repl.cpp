@@ -346,7 +346,7 @@ void Repl::plan(const std::string& query) {
     out_ << "no plan (" << (solution->outcome == planner::SearchOutcome::TimedOut ? "time-out" : "unsolvable") << ")\n";
     return;
   }
-  out_ << planner::format_plan(solution->plan);
+  out_ << planner::format_plan(generated->with_kb_names(solution->plan));
   char buf[96];
   std::snprintf(buf, sizeof buf, "(%zu actions, makespan %.3f, valid)\n", solution->plan.steps.size(),
                 solution->makespan);

@@ -146,6 +146,7 @@ std::optional<Planned> plan_stage(knowledge::Store& store, const RunOptions& o, 
   diag.clear();
   if (!solution) return std::nullopt;
   out.solution = std::move(*solution);
+  out.solution.plan = out.problem.with_kb_names(out.solution.plan);  // names as the store has them
   out.status = report_solution(out.solution, o.time_limit, true);
   std::cout << "\nPlan (" << planner::domain_style_name(style) << " domain, " << out.problem.goals.size() << " goals";
   if (out.solution.valid())
@@ -265,7 +266,9 @@ bool report_stage(knowledge::Store& store, const Placements& placements, const P
     ok = write_file(dir / "domain.pddl", text.str()) && ok;
   }
   const planner::Solution& solution = planned.solution;
-  if (solution.valid()) ok = write_file(dir / "plan.txt", planner::format_plan(solution.plan)) && ok;
+  // plan.txt goes with problem.pddl (VAL reads them together): the problem's identifiers.
+  if (solution.valid())
+    ok = write_file(dir / "plan.txt", planner::format_plan(planned.problem.with_pddl_ids(solution.plan))) && ok;
   std::vector<std::string> robots;
   for (const auto& r : store.world().robots) robots.push_back(r.name);
   std::set<std::string> product_set(placements.products.begin(), placements.products.end());

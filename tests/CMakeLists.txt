@@ -57,6 +57,9 @@ endforeach()
 # restock run end to end: the default store and one with a fifth table.
 add_test(NAME run.end_to_end COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run/run_test.py $<TARGET_FILE:restock>)
 set_tests_properties(run.end_to_end PROPERTIES TIMEOUT 300)
+# restock run on tags that are not PDDL names: safe identifiers in the problem, the tags everywhere else.
+add_test(NAME run.odd_names COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run/names_test.py $<TARGET_FILE:restock>)
+set_tests_properties(run.odd_names PROPERTIES TIMEOUT 600)
 # restock run in simulation: the seed, weighing and replanning, two robots, a full table, a
 # missing product, bad robot and world files.
 add_test(NAME run.simulation COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run/sim_test.py $<TARGET_FILE:restock>)

@@ -180,7 +180,14 @@ constexpr double kStepAsideM = 0.5;
 // same table, whose arm may be in the way), before it reports its product missing.
 constexpr int kPickLooks = 16;
 
-std::string dl_symbol(const std::string& s) { return "\"" + s + "\""; }
+std::string dl_symbol(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
 
 /// The heading of a frame's x axis about the vertical (rad).
 double yaw_of(const Rotation& rotation) {
@@ -360,7 +367,15 @@ void Executor::tell(const std::string& relation, const std::vector<std::string>&
   for (std::size_t i = 0; i < fields.size(); ++i) atom += (i ? ", " : "") + fields[i];
   atom += ")";
   std::vector<std::string> plain;
-  for (const auto& f : fields) plain.push_back(f.size() > 1 && f.front() == '"' ? f.substr(1, f.size() - 2) : f);
+  for (const auto& f : fields) {
+    if (f.size() < 2 || f.front() != '"') {
+      plain.push_back(f);
+      continue;
+    }
+    std::string text;  // the symbol dl_symbol quoted
+    for (std::size_t i = 1; i + 1 < f.size(); ++i) text += f[i] == '\\' && i + 2 < f.size() ? f[++i] : f[i];
+    plain.push_back(text);
+  }
   bool ok = assert_it ? engine_.add_fact(relation, plain, "simulation") : engine_.retract_fact(relation, plain);
   engine_.diagnostics().clear();
   if (ok) changes.push_back((assert_it ? "+" : "-") + atom);
@@ -1316,7 +1331,7 @@ bool Executor::replan() {
   }
   log(fmt::format("replan {}: {} steps, makespan {:.3f}", result_.replans, solution->plan.steps.size(),
                   solution->makespan));
-  load_plan(solution->plan, integrator_->getTime() + 0.01);
+  load_plan(generated->with_kb_names(solution->plan), integrator_->getTime() + 0.01);
   return true;
 }
 
