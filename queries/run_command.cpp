@@ -116,8 +116,10 @@ Placements derive_stage(knowledge::Store& store) {
   out.knowledge_errors = !facts["integrity_violation"].empty() || !facts["ontology_problem"].empty();
   for (const auto& r : facts["integrity_violation"])
     std::cerr << "restock run: error: integrity violation: '" << r[0] << "': " << r[1] << "\n";
-  for (const auto& r : facts["ontology_problem"])
-    std::cerr << "restock run: error: ontology problem: '" << r[0] << "': " << r[1] << "\n";
+  for (const auto& f : store.findings())
+    if (f.kind == knowledge::Finding::Kind::OntologyProblem)
+      std::cerr << (f.where.empty() ? "restock run" : f.where) << ": error: ontology problem: '" << f.subject
+                << "': " << f.message << "\n";
   return out;
 }
 

@@ -767,6 +767,22 @@ std::string Store::fact_problem(const std::string& relation, const std::vector<s
   return weight_problem(fields[2], kg);
 }
 
+std::string Store::fact_location(const std::string& relation, const std::vector<std::string>& args) const {
+  for (const auto& c : engine_->program().clauses) {
+    if (!c.is_fact() || c.head.relation != relation || c.head.args.size() < args.size()) continue;
+    bool same = true;
+    for (std::size_t i = 0; i < args.size() && same; ++i) {
+      const auto& a = c.head.args[i];
+      same = args[i].empty() || (a.kind == reasoner::ast::Expr::Kind::StringLit && a.text == args[i]);
+    }
+    if (!same) continue;
+    const SourceLocation& at = c.head.location.known() ? c.head.location : c.location;
+    if (!at.known()) return "";
+    return display_path(*at.file) + ":" + std::to_string(at.line) + ":" + std::to_string(at.column);
+  }
+  return "";
+}
+
 std::vector<Finding> Store::findings() {
   std::vector<Finding> out;
   auto& e = *engine_;
@@ -788,7 +804,17 @@ std::vector<Finding> Store::findings() {
     }
   };
   collect("integrity_violation", Finding::Kind::IntegrityViolation);
-  collect("ontology_problem", Finding::Kind::OntologyProblem);
+  // An ontology problem points at the fact at fault, as the rules name it (ontology_fault).
+  std::map<std::pair<std::string, std::string>, std::string> fault_at;
+  for (const auto& row : e.text_tuples("ontology_fault")) {
+    if (row.size() != 5) continue;
+    std::string& where = fault_at[{row[0], row[1]}];
+    if (where.empty()) where = fact_location(row[2], {row[3], row[4]});
+  }
+  for (const auto& row : e.text_tuples("ontology_problem")) {
+    auto it = fault_at.find({row[0], row[1]});
+    out.push_back({Finding::Kind::OntologyProblem, row[0], row[1], it == fault_at.end() ? "" : it->second});
+  }
   collect("unplaceable", Finding::Kind::Unplaceable);
   collect("needs_inspection", Finding::Kind::NeedsInspection);
   return out;

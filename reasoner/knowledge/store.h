@@ -100,7 +100,7 @@ struct Finding {
   Kind kind;
   std::string subject;  // product tag or class
   std::string message;
-  std::string where;  // file:line of the product's row, when known
+  std::string where;  // file:line of the product's row, or file:line:col of the ontology fact at fault
 };
 
 class Store {
@@ -123,7 +123,13 @@ class Store {
   /// loaders check the same fact (a `product` as a product list's row); "" when it can.
   static std::string fact_problem(const std::string& relation, const std::vector<std::string>& fields);
 
-  /// Integrity violations, ontology problems, products needing inspection or unplaceable.
+  /// Where a fact of the knowledge's .dl files stands ("ontology/catalogue.dl:12:1"): the first
+  /// fact of `relation` whose first arguments are `args` (symbols; an empty one matches any); ""
+  /// when none does.
+  std::string fact_location(const std::string& relation, const std::vector<std::string>& args) const;
+
+  /// Integrity violations, ontology problems (where: the .dl fact at fault), products needing
+  /// inspection or unplaceable.
   std::vector<Finding> findings();
   /// True when the knowledge itself is wrong (integrity violations or ontology problems).
   bool has_errors();
