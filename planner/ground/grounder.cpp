@@ -386,17 +386,6 @@ class Grounder {
     return f;
   }
 
-  static const char* op_text(CompareOp op) {
-    switch (op) {
-      case CompareOp::Lt: return "<";
-      case CompareOp::Le: return "<=";
-      case CompareOp::Eq: return "=";
-      case CompareOp::Ge: return ">=";
-      case CompareOp::Gt: return ">";
-    }
-    return "?";
-  }
-
   /// The expression with the substitution's objects, as PDDL: "(/ 10 (dist a b))".
   std::string show(const NumExpr& e, const Subst& s) {
     switch (e.kind) {
@@ -459,7 +448,7 @@ class Grounder {
     for (std::size_t i = 0; i < g.duration.size() && reason.empty(); ++i) {
       const auto& [op, term] = g.duration[i];
       const DurationConstraint& dc = a.duration[i];
-      std::string text = std::string("(") + op_text(dc.op) + " ?duration " + show(dc.value, s) + ")";
+      std::string text = std::string("(") + compare_op_text(dc.op) + " ?duration " + show(dc.value, s) + ")";
       at = &dc;
       if (std::isnan(term.value)) {
         std::vector<std::string> values;

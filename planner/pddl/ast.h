@@ -69,6 +69,18 @@ struct NumExpr {
 
 enum class CompareOp { Lt, Le, Eq, Ge, Gt };
 
+/// The operator as PDDL writes it: "<", "<=", "=", ">=", ">".
+inline const char* compare_op_text(CompareOp op) {
+  switch (op) {
+    case CompareOp::Lt: return "<";
+    case CompareOp::Le: return "<=";
+    case CompareOp::Eq: return "=";
+    case CompareOp::Ge: return ">=";
+    case CompareOp::Gt: return ">";
+  }
+  return "?";
+}
+
 /// A condition (goal description). Durative actions wrap literals in AtStart / OverAll / AtEnd.
 struct Condition {
   enum class Kind { True, And, Or, Not, Imply, Exists, Forall, Atom, Equals, Compare, AtStart, OverAll, AtEnd };

@@ -46,16 +46,7 @@ std::string join(const std::vector<std::string>& parts, const std::string& sep) 
   return out;
 }
 
-const char* op_str(CompareOp op) {
-  switch (op) {
-    case CompareOp::Lt: return "<";
-    case CompareOp::Le: return "<=";
-    case CompareOp::Eq: return "=";
-    case CompareOp::Ge: return ">=";
-    case CompareOp::Gt: return ">";
-  }
-  return "?";
-}
+const char* op_str(CompareOp op) { return pddl::compare_op_text(op); }
 
 // ---------------------------------------------------------------------------------------------
 // Bindings and ground names
