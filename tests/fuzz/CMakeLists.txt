@@ -1,6 +1,6 @@
 # libFuzzer targets (clang only): configure a separate build with
 #   CC=clang CXX=clang++ cmake -S . -B build-fuzz -DRESTOCK_FUZZ=ON -DRESTOCK_SANITIZE=ON
-# and build fuzz_rules, fuzz_facts, fuzz_pddl, fuzz_plan; tests/fuzz/run.sh runs them.
+# and build fuzz_rules, fuzz_facts, fuzz_pddl, fuzz_plan, fuzz_store; tests/fuzz/run.sh runs them.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "RESTOCK_FUZZ needs clang (libFuzzer): configure with CXX=clang++")
 endif()
@@ -11,7 +11,7 @@ set(RESTOCK_FUZZ_FLAGS -fsanitize=fuzzer-no-link)
 if(NOT RESTOCK_SANITIZE)
   list(APPEND RESTOCK_FUZZ_FLAGS -fsanitize=address)
 endif()
-foreach(lib restock_reasoner)
+foreach(lib restock_reasoner restock_knowledge)
   target_compile_options(${lib} PRIVATE ${RESTOCK_FUZZ_FLAGS})
 endforeach()
 
@@ -39,4 +39,5 @@ restock_fuzzer(fuzz_rules restock_reasoner)
 restock_fuzzer(fuzz_facts restock_reasoner)
 restock_fuzzer(fuzz_pddl restock_fuzz_pddl)
 restock_fuzzer(fuzz_plan restock_fuzz_pddl)
-add_custom_target(fuzzers DEPENDS fuzz_rules fuzz_facts fuzz_pddl fuzz_plan)
+restock_fuzzer(fuzz_store restock_knowledge)
+add_custom_target(fuzzers DEPENDS fuzz_rules fuzz_facts fuzz_pddl fuzz_plan fuzz_store)

@@ -42,11 +42,19 @@ seed() {  # seed TARGET: fills $out/corpus/TARGET from the tests (only on the fi
       for f in "$root"/tests/cli/*/plan.txt "$root"/tests/cli/*/expected/stdout; do
         [ -f "$f" ] && cp "$f" "$dir/$(echo "$f" | md5sum | cut -c1-16)"
       done ;;
+    fuzz_store)
+      # An even first byte: a product list; an odd one: a world description.
+      for f in "$root"/rules/default_store/products.tsv "$root"/tests/cli/*/store/products.tsv; do
+        [ -f "$f" ] && { printf '\000'; head -c 4096 "$f"; } >"$dir/p-$(echo "$f" | md5sum | cut -c1-16)"
+      done
+      for f in "$root"/rules/default_store/world.yaml "$root"/tests/cli/*/store/world.yaml; do
+        [ -f "$f" ] && { printf '\001'; head -c 8192 "$f"; } >"$dir/w-$(echo "$f" | md5sum | cut -c1-16)"
+      done ;;
   esac
 }
 
 status=0
-for target in fuzz_rules fuzz_facts fuzz_pddl fuzz_plan; do
+for target in fuzz_rules fuzz_facts fuzz_pddl fuzz_plan fuzz_store; do
   bin="$build/tests/fuzz/$target"
   if [ ! -x "$bin" ]; then echo "fuzz: $bin is not built" >&2; status=1; continue; fi
   seed "$target"
