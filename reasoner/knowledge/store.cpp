@@ -401,8 +401,10 @@ std::optional<World> load_world(const std::string& path, Diagnostics& diag) {
       y.error(tags, "'tags' must map product tags to AprilTag ids (tag36h11: 0 to 586)");
     } else {
       std::map<int, std::string> by_id;
+      y.unique_keys(tags, "'tags'", "tag");
       for (const auto& kv : tags) {
-        std::string name = kv.first.as<std::string>();
+        std::string name = y.key(kv.first);
+        if (name.empty()) continue;
         int id = -1;
         try {
           double v = kv.second.as<double>();
@@ -414,8 +416,8 @@ std::optional<World> load_world(const std::string& path, Diagnostics& diag) {
           continue;
         }
         if (by_id.count(id)) {
-          y.error(kv.second, "AprilTag id " + std::to_string(id) + " is given to both '" + by_id[id] + "' and '" +
-                                 name + "'");
+          y.error(kv.second,
+                  "AprilTag id " + std::to_string(id) + " is given to both '" + by_id[id] + "' and '" + name + "'");
           continue;
         }
         by_id[id] = name;
