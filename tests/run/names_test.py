@@ -41,7 +41,14 @@ def main():
     try:
         with open(os.path.join(work, "store.yaml"), "w", encoding="utf-8") as f:
             f.write(f"name: odd names\nknowledge:\n  ontology: [{ROOT}/ontology]\n  rules: [{ROOT}/rules]\n"
-                    f"world: {ROOT}/rules/default_store/world.yaml\nproducts: products.tsv\n")
+                    f"world: world.yaml\nproducts: products.tsv\n")
+        # The default world, and an AprilTag id for each product (YAML double-quoted keys).
+        world = open(os.path.join(ROOT, "rules", "default_store", "world.yaml"), encoding="utf-8").read()
+        world += "\ntags:\n" + "".join(
+            '  "%s": %d\n' % (tag.replace("\\", "\\\\").replace('"', '\\"').replace("\ufeff", "\\uFEFF"), i + 1)
+            for i, tag in enumerate(TAGS))
+        with open(os.path.join(work, "world.yaml"), "w", encoding="utf-8") as f:
+            f.write(world)
         with open(os.path.join(work, "products.tsv"), "w", encoding="utf-8") as f:
             f.write("tag\tclass\tweight_kg\n")
             for tag, (cls, kg, _) in TAGS.items():
