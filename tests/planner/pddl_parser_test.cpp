@@ -141,16 +141,7 @@ std::string expr(const NumExpr& x) {
   return std::string("(") + op + " " + expr(x.operands[0]) + " " + expr(x.operands[1]) + ")";
 }
 
-const char* op_str(CompareOp op) {
-  switch (op) {
-    case CompareOp::Lt: return "<";
-    case CompareOp::Le: return "<=";
-    case CompareOp::Eq: return "=";
-    case CompareOp::Ge: return ">=";
-    case CompareOp::Gt: return ">";
-  }
-  return "?";
-}
+const char* op_str(CompareOp op) { return compare_op_text(op); }
 
 std::string cond(const Condition& c) {
   using K = Condition::Kind;
