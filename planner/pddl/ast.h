@@ -69,6 +69,18 @@ struct NumExpr {
 
 enum class CompareOp { Lt, Le, Eq, Ge, Gt };
 
+/// The operator as PDDL writes it: "<", "<=", "=", ">=", ">".
+inline const char* compare_op_text(CompareOp op) {
+  switch (op) {
+    case CompareOp::Lt: return "<";
+    case CompareOp::Le: return "<=";
+    case CompareOp::Eq: return "=";
+    case CompareOp::Ge: return ">=";
+    case CompareOp::Gt: return ">";
+  }
+  return "?";
+}
+
 /// A condition (goal description). Durative actions wrap literals in AtStart / OverAll / AtEnd.
 struct Condition {
   enum class Kind { True, And, Or, Not, Imply, Exists, Forall, Atom, Equals, Compare, AtStart, OverAll, AtEnd };
@@ -124,6 +136,15 @@ struct Requirement {
   SourceLocation location;
 };
 
+/// Why an action may never apply, found by check_domain: a variable whose type can never be the
+/// one an argument of a condition or of a fluent it reads needs. The planner names these when it
+/// finds no plan.
+struct ActionDefect {
+  std::string action;
+  std::string reason;
+  SourceLocation location;
+};
+
 struct Domain {
   std::string name;
   std::string file;
@@ -135,6 +156,7 @@ struct Domain {
   std::vector<Action> actions;
   std::vector<DerivedPredicate> derived;
   SourceLocation location;
+  std::vector<ActionDefect> defects;  // filled by read_task (check_domain)
 };
 
 /// An element of `:init`.

@@ -78,6 +78,11 @@ struct ProductRow {
 /// Loads a world description; errors carry file:line:col.
 std::optional<World> load_world(const std::string& path, reasoner::Diagnostics& diag);
 
+/// Checks a product's weight as the product list and the REPL's `:assert product(...)` write it:
+/// a float by the reasoner's rule for numbers, not negative. Returns "" and sets `weight_kg`, or the
+/// reason ("weight -1.0 kg is negative").
+std::string weight_problem(const std::string& text, double& weight_kg);
+
 /// Reads a product list (tab-separated: tag, class, weight_kg; '#' comments; optional header).
 /// Rows that cannot be read are reported (file and line) and, when they name a tag, returned in
 /// `rejected` with the reason so the product is inspected rather than forgotten.
@@ -95,7 +100,7 @@ struct Finding {
   Kind kind;
   std::string subject;  // product tag or class
   std::string message;
-  std::string where;  // file:line of the product's row, when known
+  std::string where;  // file:line of the product's row, or file:line:col of the ontology fact at fault
 };
 
 class Store {
@@ -114,7 +119,17 @@ class Store {
   const std::string& name() const { return name_; }
   const std::string& manifest() const { return manifest_; }
 
-  /// Integrity violations, ontology problems, products needing inspection or unplaceable.
+  /// Why an input fact given by hand (the REPL's `:assert`) cannot be added, checked as the
+  /// loaders check the same fact (a `product` as a product list's row); "" when it can.
+  static std::string fact_problem(const std::string& relation, const std::vector<std::string>& fields);
+
+  /// Where a fact of the knowledge's .dl files stands ("ontology/catalogue.dl:12:1"): the first
+  /// fact of `relation` whose first arguments are `args` (symbols; an empty one matches any); ""
+  /// when none does.
+  std::string fact_location(const std::string& relation, const std::vector<std::string>& args) const;
+
+  /// Integrity violations, ontology problems (where: the .dl fact at fault), products needing
+  /// inspection or unplaceable.
   std::vector<Finding> findings();
   /// True when the knowledge itself is wrong (integrity violations or ontology problems).
   bool has_errors();
