@@ -46,16 +46,12 @@ int look(const LookOptions& o) {
     std::cerr << "restock look: unknown waypoint '" << waypoint << "'\n";
     return kUsageError;
   }
-  simulator::dispatch::Scenario scenario;
-  if (!o.scenario.empty()) {
-    auto loaded = simulator::dispatch::load_scenario(o.scenario, diag);
-    std::cerr << diag.format_all();
-    diag.clear();
-    if (!loaded) return kInputError;
-    scenario = *loaded;
-  }
+  auto scenario = simulator::dispatch::load_scenario(o.scenario, diag);  // none given: the world as listed
+  std::cerr << diag.format_all();
+  diag.clear();
+  if (!scenario) return kInputError;
   simulator::dispatch::ExecuteOptions options;
-  auto sim = simulator::dispatch::Simulation::open(*store, scenario, options, diag);
+  auto sim = simulator::dispatch::Simulation::open(*store, *scenario, options, diag);
   std::cerr << diag.format_all();
   diag.clear();
   if (!sim) return kInputError;

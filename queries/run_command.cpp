@@ -187,14 +187,10 @@ bool write_file(const fs::path& path, const std::string& text) {
 /// first problem is generated from what it saw.
 std::unique_ptr<simulator::dispatch::Simulation> open_stage(knowledge::Store& store, const RunOptions& o,
                                                             const fs::path& dir, reasoner::Diagnostics& diag) {
-  simulator::dispatch::Scenario scenario;
-  if (!o.scenario.empty()) {
-    auto loaded = simulator::dispatch::load_scenario(o.scenario, diag);
-    std::cerr << diag.format_all();
-    diag.clear();
-    if (!loaded) return nullptr;
-    scenario = *loaded;
-  }
+  auto scenario = simulator::dispatch::load_scenario(o.scenario, diag);  // none given: the world as listed
+  std::cerr << diag.format_all();
+  diag.clear();
+  if (!scenario) return nullptr;
   simulator::dispatch::ExecuteOptions eo;
   eo.run_dir = dir.string();
   eo.maps = o.maps;
@@ -204,7 +200,7 @@ std::unique_ptr<simulator::dispatch::Simulation> open_stage(knowledge::Store& st
   eo.plan_time_limit_s = o.time_limit;
   eo.integrator = o.integrator;
   if (!o.quiet) eo.progress = [](const std::string& line) { std::cout << "  " << line << "\n" << std::flush; };
-  auto sim = simulator::dispatch::Simulation::open(store, scenario, eo, diag);
+  auto sim = simulator::dispatch::Simulation::open(store, *scenario, eo, diag);
   std::cerr << diag.format_all();
   diag.clear();
   return sim;

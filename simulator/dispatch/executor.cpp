@@ -36,6 +36,7 @@ using SimTK::Transform;
 using SimTK::Vec3;
 
 std::optional<Scenario> load_scenario(const std::string& path, reasoner::Diagnostics& diag) {
+  if (path.empty()) return Scenario{};
   auto file = std::make_shared<const std::string>(path);
   auto at = [&](const YAML::Node& n) {
     YAML::Mark m = n.Mark();

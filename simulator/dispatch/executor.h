@@ -43,7 +43,8 @@ struct Scenario {
 /// Reads a scenario file: {true_mass_kg: {tag: kg}, missing: [tag], unlisted: [tag], obstacles:
 /// [{table, x, y, yaw, size: [depth, width, height]}], weighing_noise_kg, camera_blur_px,
 /// camera_noise, odometry: {scale_error, turn_scale_error, heading_drift_rad_per_m,
-/// noise_m_per_sqrt_m, noise_rad_per_sqrt_m}, localization: bool, seed}.
+/// noise_m_per_sqrt_m, noise_rad_per_sqrt_m}, localization: bool, seed}. An empty path: the
+/// default scenario (the world as listed).
 std::optional<Scenario> load_scenario(const std::string& path, reasoner::Diagnostics& diag);
 
 struct ExecuteOptions {
