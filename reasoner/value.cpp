@@ -117,8 +117,10 @@ const char* type_article(BaseType type) { return type == BaseType::Unsigned ? "a
 std::string read_numeric(std::string_view text, BaseType type, Value& out) {
   std::string not_one = std::string("is not ") + type_article(type) + base_type_name(type);
   if (text.empty()) return not_one + " (empty)";
-  for (char c : text)
+  for (char c : text) {
+    if (c == '\r') return not_one + " (a carriage return in it: lines that end in CR alone are not read as lines)";
     if (std::isspace(static_cast<unsigned char>(c))) return not_one + " (a number has no blanks in or around it)";
+  }
   std::string_view body = text;
   bool negative = body.front() == '-';
   if (negative) body.remove_prefix(1);
