@@ -3,8 +3,8 @@
 // Engine with all of them and checks the result (integrity, ontology problems, inspections).
 #pragma once
 
-#include <memory>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>

@@ -548,8 +548,9 @@ TEST(Grounder, UndefinedValuesAreNaN) {
   EXPECT_FALSE(task.left_out[0].model_error);
   EXPECT_EQ(task.left_out[0].groundings, 1u);
   EXPECT_EQ(task.left_out[0].where.line, 8u);
-  EXPECT_EQ(task.left_out[0].examples,
-            std::vector<std::string>{"(work): its duration (= ?duration (length)) is undefined [(length) is undefined]"});
+  EXPECT_EQ(
+      task.left_out[0].examples,
+      std::vector<std::string>{"(work): its duration (= ?duration (length)) is undefined [(length) is undefined]"});
   ASSERT_EQ(task.fluent_names, std::vector<std::string>{"(level)"});
   ASSERT_EQ(task.init_fluents.size(), 1u);
   EXPECT_TRUE(std::isnan(task.init_fluents[0]));
@@ -606,7 +607,8 @@ TEST(Grounder, DurationsNoneCanMeetAreLeftOut) {
   const LeftOutActions* wait = find("wait", true);
   ASSERT_NE(wait, nullptr);
   EXPECT_EQ(wait->groundings, 2u);
-  EXPECT_EQ(wait->examples.front(), "(wait x): its duration constraints cannot all hold (the last is (<= ?duration 2))");
+  EXPECT_EQ(wait->examples.front(),
+            "(wait x): its duration constraints cannot all hold (the last is (<= ?duration 2))");
 }
 
 // ---------------------------------------------------------------------------------------------
