@@ -275,7 +275,6 @@ struct Activity {
   SimTK::Vec3 believed{0};                      // a pick: where the knowledge base has the product
   int looks = 0;                                // a pick: looks that did not find it
   std::optional<SimTK::Transform> seen_before;  // a pick: the product's pose when the robot looked over its table
-  double look_s = 0;                            // a pick: the first look's time
   ActionRecord record;
 };
 
@@ -308,6 +307,8 @@ class Executor {
   std::string goal_table(const std::string& product);
   /// The world's duration of one phase of the arm's pick or place.
   double phase_seconds(const std::string& action, const std::string& phase) const;
+  /// A pick's first look: part of its approach's time.
+  double pick_look_seconds() const { return std::min(kLookSeconds, phase_seconds("pick", "approach") / 2); }
 
   // Simulation.
   void step_to(double t);
@@ -332,7 +333,7 @@ class Executor {
   bool on_top(const knowledge::Table& table, const Vec3& p) const;
   /// A product seen, as the knowledge base is told it: the table it stands on and its nearest slot
   /// (and, for the log, how far it is from where the simulation has it).
-  Sighting sighting(const Seen& seen);
+  Sighting sighting(std::size_t robot, const Seen& seen);
   /// Drives `robot`'s base from where it stands to `to` (simulated; the knowledge base is not told).
   void drive(std::size_t robot, const control::PlanarPose& to);
   /// Starts the base towards `to` (where the robot believes it is going: its odometry takes it
@@ -345,6 +346,9 @@ class Executor {
   /// its belief; the move that brings its base to `target` then, if it is off (0: none needed).
   double localize(std::size_t robot, const std::string& table, const control::PlanarPose& target);
   control::PlanarPose base_pose(std::size_t robot) const;
+  /// Puts a robot's base at a waypoint in `state` (a copy for asking, not the simulation's) and
+  /// realizes it to Position.
+  void place_base(State& state, const world::SceneRobot& robot, const knowledge::Waypoint& wp) const;
   /// Writes a view's annotated frame to frames/ (when frames are on); the file's name.
   std::string save_frame(const View& view, const std::string& caption);
   /// Ends a pick's look: finds the product in view (looking around if need be), then plans the
@@ -676,12 +680,7 @@ bool Executor::check_reach() {
       const knowledge::Waypoint* wp = world.waypoint(table.waypoint);
       State state = integrator_->getState();
       const auto& robot = scene_->robots()[r];
-      // The base as it stands at the table's waypoint (planar: yaw, x, y).
-      const SimTK::MobilizedBody& base = scene_->matter.getMobilizedBody(robot.model.joints[robot.base_joint].body);
-      base.setOneQ(state, 0, wp->yaw_rad);
-      base.setOneQ(state, 1, wp->x_m);
-      base.setOneQ(state, 2, wp->y_m);
-      scene_->system.realize(state, SimTK::Stage::Position);
+      place_base(state, robot, *wp);  // the base as it stands at the table's waypoint
       double farthest = 0;
       Transform worst;
       for (const auto& row : answers("slot(" + dl_symbol(table.name) + ", S, X, Y)")) {
@@ -729,9 +728,11 @@ void Executor::step_to(double t) {
   while (integrator_->getTime() < t - 1e-12) {
     integrator_->stepTo(t);
   }
-  static const bool trace = std::getenv("RESTOCK_SIM_TRACE") != nullptr;
-  static const double trace_every = std::getenv("RESTOCK_SIM_TRACE") ? std::atof(std::getenv("RESTOCK_SIM_TRACE")) : 0;
-  if (trace && std::fmod(t, trace_every > 0 ? trace_every : 5.0) < options_.control_period_s - 1e-9)
+  // RESTOCK_SIM_TRACE=PERIOD: the integrator's statistics every PERIOD simulated seconds (5 if none).
+  static const char* trace_env = std::getenv("RESTOCK_SIM_TRACE");
+  static const bool trace = trace_env != nullptr;
+  static const double trace_every = trace && std::atof(trace_env) > 0 ? std::atof(trace_env) : 5.0;
+  if (trace && std::fmod(t, trace_every) < options_.control_period_s - 1e-9)
     std::fprintf(stderr, "sim %.2f s: %d steps, %d attempts, last step %.2e s\n", t, integrator_->getNumStepsTaken(),
                  integrator_->getNumStepsAttempted(), integrator_->getPreviousStepSizeTaken());
 }
@@ -787,6 +788,14 @@ control::PlanarPose Executor::base_pose(std::size_t robot) const {
   const SimTK::MobilizedBody& base = scene_->matter.getMobilizedBody(r.model.joints[r.base_joint].body);
   const State& state = integrator_->getState();
   return control::PlanarPose{base.getOneQ(state, 1), base.getOneQ(state, 2), base.getOneQ(state, 0)};
+}
+
+void Executor::place_base(State& state, const world::SceneRobot& robot, const knowledge::Waypoint& wp) const {
+  const SimTK::MobilizedBody& base = scene_->matter.getMobilizedBody(robot.model.joints[robot.base_joint].body);
+  base.setOneQ(state, 0, wp.yaw_rad);  // planar: yaw, x, y
+  base.setOneQ(state, 1, wp.x_m);
+  base.setOneQ(state, 2, wp.y_m);
+  scene_->system.realize(state, SimTK::Stage::Position);
 }
 
 void Executor::wait(double seconds) {
@@ -892,7 +901,7 @@ void Executor::point_head(std::size_t robot, const perception::HeadAim& aim, dou
 
 View Executor::look_at(std::size_t robot, const Vec3& target, double seconds) {
   const auto& r = scene_->robots()[robot];
-  point_head(robot, eyes_->aim(*scene_, integrator_->getState(), r, target), seconds * 0.8);
+  point_head(robot, perception::aim_head(*scene_, integrator_->getState(), r, target), seconds * 0.8);
   reinitialize();
   wait(seconds);
   return eyes_->look(*scene_, integrator_->getState(), r, target);
@@ -916,7 +925,7 @@ bool Executor::on_top(const knowledge::Table& table, const Vec3& p) const {
          std::abs(local[2] - half) < 0.02;
 }
 
-Sighting Executor::sighting(const Seen& s) {
+Sighting Executor::sighting(std::size_t robot, const Seen& s) {
   const auto& world = store_.world();
   Sighting g;
   g.tag = s.tag;
@@ -924,7 +933,7 @@ Sighting Executor::sighting(const Seen& s) {
   // belief of its own pose puts it.
   if (const world::SceneProduct* body = scene_->product(s.tag))
     g.error_m = (s.pose_ground_product.p() - scene_->pose_ground_product(integrator_->getState(), *body).p()).norm();
-  const Transform believed = ~belief_to_truth(0) * s.pose_ground_product;
+  const Transform believed = ~belief_to_truth(robot) * s.pose_ground_product;
   const Vec3 p = believed.p();
   g.x_m = p[0], g.y_m = p[1], g.z_m = p[2], g.yaw_rad = yaw_of(believed.R());
   g.listed = listed_mass_.count(s.tag) > 0;
@@ -950,17 +959,13 @@ std::optional<std::vector<Sighting>> Executor::snapshot(const std::string& waypo
   if (!wp || !table) return std::nullopt;
   const auto& robot = scene_->robots().front();
   State state = integrator_->getState();
-  const SimTK::MobilizedBody& base = scene_->matter.getMobilizedBody(robot.model.joints[robot.base_joint].body);
-  base.setOneQ(state, 0, wp->yaw_rad);
-  base.setOneQ(state, 1, wp->x_m);
-  base.setOneQ(state, 2, wp->y_m);
-  scene_->system.realize(state, SimTK::Stage::Position);
+  place_base(state, robot, *wp);
   const Vec3 aim = eyes_->table_aims(*table).front();
   View view = eyes_->glance(*scene_, state, robot, aim);
   std::vector<Seen> seen;
   accumulate(seen, view);
   std::vector<Sighting> out;
-  for (const auto& s : seen) out.push_back(sighting(s));
+  for (const auto& s : seen) out.push_back(sighting(0, s));
   if (!report::write_png(png, eyes_->annotate(view, fmt::format("{} at '{}' looks at '{}': {} tags", robot.name,
                                                                 waypoint, table_name, view.detections.size())))) {
     diag_->error({}, "cannot write '" + png + "'");
@@ -1037,7 +1042,7 @@ std::optional<Survey> Executor::survey() {
   }
   // What was seen becomes knowledge: each product where it stands (the nearest slot of its table).
   for (const auto& s : seen) {
-    Sighting g = sighting(s);
+    Sighting g = sighting(r, s);
     if (!g.table.empty()) {
       tell("seen",
            {dl_symbol(g.tag), dl_symbol(g.table), std::to_string(g.slot), real(g.x_m), real(g.y_m), real(g.z_m),
@@ -1139,7 +1144,7 @@ bool Executor::plan_pick(std::size_t robot) {
   }
   const double half = store_.world().geometry.product_size_m / 2;
   // The approach ends when planned, unless looking again took its time.
-  double t0 = std::max(a.record.start_s, integrator_->getTime() - a.look_s);
+  double t0 = std::max(a.record.start_s, integrator_->getTime() - pick_look_seconds());
   auto add = [&](const std::string& name, std::vector<double> q, double finger) {
     t0 += phase_seconds("pick", name);
     a.phases.push_back(Phase{name, t0, std::move(q), finger});
@@ -1232,12 +1237,11 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     // The pick starts by looking at the product (the head turns while the arm waits): the arm's
     // motion is planned to the pose seen when the look ends (plan_pick), within the approach's
     // time.
-    const double look_s = std::min(kLookSeconds, phase_seconds("pick", "approach") / 2);
-    a.look_s = look_s;
+    const double look_s = pick_look_seconds();
     a.phases.push_back(Phase{"look", now + look_s, {}, -1});
     a.busy = true;
-    perception::HeadAim aim =
-        eyes_->aim(*scene_, integrator_->getState(), scene_->robots()[robot], belief_to_truth(robot) * a.believed);
+    perception::HeadAim aim = perception::aim_head(*scene_, integrator_->getState(), scene_->robots()[robot],
+                                                   belief_to_truth(robot) * a.believed);
     point_head(robot, aim, look_s * 0.8);
     reinitialize();
     return true;

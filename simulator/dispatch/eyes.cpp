@@ -70,11 +70,6 @@ std::unique_ptr<Eyes> Eyes::create(const knowledge::World& world, const percepti
   return eyes;
 }
 
-perception::HeadAim Eyes::aim(const world::Scene& scene, const SimTK::State& state, const world::SceneRobot& robot,
-                              const Vec3& target) const {
-  return perception::aim_head(scene, state, robot, target);
-}
-
 View Eyes::look(const world::Scene& scene, const SimTK::State& state, const world::SceneRobot& robot,
                 const Vec3& target) {
   View v;
@@ -93,7 +88,7 @@ cv::Mat Eyes::frame(const world::Scene& scene, const SimTK::State& state, const 
 View Eyes::glance(const world::Scene& scene, const SimTK::State& state, const world::SceneRobot& robot,
                   const Vec3& target) {
   SimTK::State turned = state;
-  perception::HeadAim a = aim(scene, turned, robot, target);
+  perception::HeadAim a = perception::aim_head(scene, turned, robot, target);
   model::set_joint_q(scene.matter, turned, robot.model.joints[robot.head_pan], a.pan);
   model::set_joint_q(scene.matter, turned, robot.model.joints[robot.head_tilt], a.tilt);
   scene.system.realize(turned, SimTK::Stage::Position);

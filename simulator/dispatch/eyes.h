@@ -47,9 +47,6 @@ class Eyes {
                                       double blur_sigma_px, double noise_sigma, unsigned seed,
                                       reasoner::Diagnostics& diag);
 
-  /// Head joint values aiming `robot`'s camera at `target` from the configuration in `state`.
-  perception::HeadAim aim(const world::Scene& scene, const SimTK::State& state, const world::SceneRobot& robot,
-                          const SimTK::Vec3& target) const;
   /// What `robot`'s camera sees in `state` (realized to Position), aimed at `target`.
   View look(const world::Scene& scene, const SimTK::State& state, const world::SceneRobot& robot,
             const SimTK::Vec3& target);
