@@ -914,9 +914,10 @@ class Executor {
       }
       if (!ok && !options_.keep_going) return stop(h.front().time);
 
-      State next = state;
-      next.derived.reset();
-      apply(changes, next);
+      // In place: the happening's conditions were all read above, so the state before it is no
+      // longer needed (copying it per happening made validation quadratic in the plan's length).
+      state.derived.reset();
+      apply(changes, state);
       if (options_.trace) trace(h, changes);
 
       // Starts first: a zero-duration step starts and ends in this happening and is not left open.
@@ -924,8 +925,7 @@ class Executor {
         if (snap.kind == Snap::Kind::Start) open.push_back(snap.step);
       for (const auto& snap : h)
         if (snap.kind == Snap::Kind::End) open.erase(std::remove(open.begin(), open.end(), snap.step), open.end());
-      for (GroundStep* g : open) ok &= check_invariants(*g, next, h);
-      state = std::move(next);
+      for (GroundStep* g : open) ok &= check_invariants(*g, state, h);
       if (!ok && !options_.keep_going) return stop(h.front().time);
     }
     check_goal(state);
