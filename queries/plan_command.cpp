@@ -10,6 +10,7 @@
 
 #include "planner/ground/grounder.h"
 #include "planner/kb_problem.h"
+#include "planner/store_bound.h"
 #include "planner/pddl/parser.h"
 #include "planner/plan.h"
 #include "planner/solve.h"
@@ -84,6 +85,7 @@ int run_plan(const PlanOptions& o) {
   planner::pddl::Domain domain;
   planner::pddl::Problem problem;
   bool ok;
+  double known_bound = 0;
   if (!o.query.empty()) {
     // The goals come from the knowledge base: the query's answers, with the derived facts.
     if (!o.domain.empty() || !o.problem.empty()) {
@@ -116,6 +118,8 @@ int run_plan(const PlanOptions& o) {
     ok = planner::read_task(planner::domain_file(style),
                             o.write_problem.empty() ? "<generated problem>" : o.write_problem, &generated->pddl, domain,
                             problem, diag);
+    // Our own domain: the store's bound (what no schedule avoids) tells how good the plan is.
+    if (ok && style == planner::DomainStyle::Clean) known_bound = planner::store_makespan_bound(problem);
   } else {
     if (o.domain.empty() || o.problem.empty()) {
       std::cerr << "restock plan: give DOMAIN and PROBLEM files, or --query QUERY (see --help)\n";
@@ -130,6 +134,7 @@ int run_plan(const PlanOptions& o) {
   options.time_limit_s = o.time_limit;
   options.anytime = !o.first;
   options.symmetry = !o.no_symmetry;
+  options.known_bound = known_bound;
   if (!o.quiet) options.progress = [](const std::string& line) { std::cerr << "restock plan: " << line << "\n"; };
   prepare_last_search(options);
   auto solution = planner::solve(domain, problem, options, diag);

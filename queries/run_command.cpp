@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "planner/kb_problem.h"
+#include "planner/store_bound.h"
 #include "planner/pddl/parser.h"
 #include "planner/solve.h"
 #include "queries/commands.h"
@@ -142,6 +143,7 @@ std::optional<Planned> plan_stage(knowledge::Store& store, const RunOptions& o, 
   }
   planner::SearchOptions options;
   options.time_limit_s = o.time_limit;
+  if (style == planner::DomainStyle::Clean) options.known_bound = planner::store_makespan_bound(problem);
   if (!o.simulate) prepare_last_search(options);  // a simulated run may replan: searches after this one
   auto solution = planner::solve(domain, problem, options, diag);
   std::cerr << diag.format_all();

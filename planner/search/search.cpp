@@ -1166,7 +1166,7 @@ double makespan_lower_bound(const GroundTask& task, double epsilon) {
 
 SearchResult search(const GroundTask& task, const SearchOptions& options) {
   const double start = cpu_seconds();
-  double bound = makespan_lower_bound(task, options.epsilon);
+  double bound = std::max(makespan_lower_bound(task, options.epsilon), options.known_bound);
   // Many independent goals: part after part first (see Agenda); the whole task's search if that fails.
   SearchStats agenda_stats;
   if (options.agenda) {

@@ -22,6 +22,10 @@ struct SearchOptions {
   bool anytime = true;      // keep improving makespan after the first plan
   bool agenda = true;       // plan many independent goals part after part first
   bool symmetry = true;     // expand one of the successors that differ by interchangeable objects
+  // A lower bound on every plan's makespan that the caller proved for this task (e.g.
+  // store_makespan_bound); the search reports the larger of it and its own, and stops improving
+  // at it. 0: none.
+  double known_bound = 0;
   double patience_s = 0.5;  // an improvement round gives up after max(this, 16 x first-plan time)
   std::function<void(const std::string&)> progress;  // progress lines (stderr), may be empty
   // False in a process that ends after the search (restock plan, run): the search's stores are left
