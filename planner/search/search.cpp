@@ -1,4 +1,5 @@
 #include "planner/search/search.h"
+#include "planner/search/shortcut.h"
 
 #include <algorithm>
 #include <atomic>
@@ -1186,6 +1187,20 @@ SearchResult search(const GroundTask& task, const SearchOptions& options) {
             std::snprintf(buf, sizeof buf, "plan found: makespan %.3f after %.2f s", r->makespan,
                           result.stats.first_plan_s);
             options.progress(buf);
+          }
+        }
+        if (r) {
+          // Parts planned alone may route an agent through a place the next part did not need.
+          ShortcutStats shortened;
+          if (auto shorter = shortcut_plan(task, result.plan, options.epsilon, &shortened)) {
+            if (options.progress) {
+              char buf[160];
+              std::snprintf(buf, sizeof buf, "shortened: makespan %.3f after %.2f s (%zu moves merged)",
+                            shorter->makespan(), cpu_seconds() - start, shortened.merged);
+              options.progress(buf);
+            }
+            result.plan = std::move(*shorter);
+            result.makespan = result.plan.makespan();
           }
         }
         result.makespan_bound = std::min(bound, result.makespan > 0 ? result.makespan : bound);
