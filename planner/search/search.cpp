@@ -1192,7 +1192,11 @@ SearchResult search(const GroundTask& task, const SearchOptions& options) {
         if (r) {
           // Parts planned alone may route an agent through a place the next part did not need.
           ShortcutStats shortened;
-          if (auto shorter = shortcut_plan(task, result.plan, options.epsilon, &shortened)) {
+          auto out_of_time = [&] {
+            return g_stop_requested.load(std::memory_order_relaxed) ||
+                   cpu_seconds() - start > options.time_limit_s;
+          };
+          if (auto shorter = shortcut_plan(task, result.plan, options.epsilon, out_of_time, &shortened)) {
             if (options.progress) {
               char buf[160];
               std::snprintf(buf, sizeof buf, "shortened: makespan %.3f after %.2f s (%zu moves merged)",

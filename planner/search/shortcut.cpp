@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <string>
@@ -75,7 +76,8 @@ struct StepItem {
 
 class Shortener {
  public:
-  Shortener(const GroundTask& task, double epsilon) : task_(task), eps_(epsilon) {}
+  Shortener(const GroundTask& task, double epsilon, const std::function<bool()>& out_of_time)
+      : task_(task), eps_(epsilon), out_of_time_(out_of_time) {}
 
   std::optional<Plan> run(const Plan& plan, ShortcutStats* stats) {
     if (!task_.tils.empty() || !read(plan)) return std::nullopt;
@@ -211,7 +213,9 @@ class Shortener {
   std::optional<std::vector<double>> schedule() const {
     const double ninf = -std::numeric_limits<double>::infinity();
     std::vector<double> lower(snaps_.size(), 0.0), times(snaps_.size(), 0.0);
-    for (int round = 0; round < 32; ++round) {
+    // A round settles every end it finds too early; a later one may then come too early in turn
+    // (1,000 products, three robots: 47 rounds; 10,000 and two robots: 86).
+    for (int round = 0; round < 1000 && !(out_of_time_ && out_of_time_()); ++round) {
       std::vector<double> atom_read(task_.atom_names.size(), ninf), atom_write(task_.atom_names.size(), ninf);
       std::vector<double> fluent_read(task_.fluent_names.size(), ninf), fluent_write(task_.fluent_names.size(), ninf);
       bool settled = true;
@@ -316,6 +320,7 @@ class Shortener {
 
   const GroundTask& task_;
   double eps_;
+  const std::function<bool()>& out_of_time_;
   std::vector<StepItem> steps_;
   std::vector<SnapItem> snaps_;
   std::vector<std::vector<std::size_t>> touches_;  // per atom: snap positions reading or writing it
@@ -325,8 +330,9 @@ class Shortener {
 
 }  // namespace
 
-std::optional<Plan> shortcut_plan(const GroundTask& task, const Plan& plan, double epsilon, ShortcutStats* stats) {
-  return Shortener(task, epsilon).run(plan, stats);
+std::optional<Plan> shortcut_plan(const GroundTask& task, const Plan& plan, double epsilon,
+                                  const std::function<bool()>& out_of_time, ShortcutStats* stats) {
+  return Shortener(task, epsilon, out_of_time).run(plan, stats);
 }
 
 }  // namespace restock::planner

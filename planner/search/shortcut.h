@@ -5,6 +5,7 @@
 // 1,000 products with one robot that was half of the ways back.
 #pragma once
 
+#include <functional>
 #include <optional>
 
 #include "planner/plan.h"
@@ -18,8 +19,9 @@ struct ShortcutStats {
 
 /// A shorter plan of the task, or nullopt when none is found (or the plan has what this does not
 /// handle: timed literals, actions that stretch). The plan returned is checked against the ground
-/// task (every condition, invariant and the goal) before it is returned.
+/// task (every condition, invariant and the goal) before it is returned. `out_of_time` (may be
+/// empty) stops the scheduling rounds: the plan is then left as it is.
 std::optional<Plan> shortcut_plan(const GroundTask& task, const Plan& plan, double epsilon,
-                                  ShortcutStats* stats = nullptr);
+                                  const std::function<bool()>& out_of_time, ShortcutStats* stats = nullptr);
 
 }  // namespace restock::planner

@@ -1,5 +1,7 @@
-// The store's makespan bound (planner/store_bound.h): exact figures on small problems of the clean
-// domain worked out by hand, never above a plan the search finds, and 0 for other shapes.
+// Plans for stores of the clean domain at scale: the store's makespan bound (planner/store_bound.h),
+// with exact figures on small problems worked out by hand, never above a plan the search finds,
+// and 0 for other shapes; and plan shortening (planner/search/shortcut.h), which merges an agent's
+// detours into direct moves.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -8,7 +10,9 @@
 
 #include "planner/ground/grounder.h"
 #include "planner/pddl/parser.h"
+#include "planner/plan.h"
 #include "planner/search/search.h"
+#include "planner/search/shortcut.h"
 #include "planner/store_bound.h"
 #include "planner/validate/validator.h"
 
@@ -115,6 +119,66 @@ TEST(StoreBound, OtherGoalsHaveNone) {
   EXPECT_EQ(store_makespan_bound(l.problem), 0.0);
   Loaded far = load(problem("r1", "(robot-at r1 w0) (on a stock)", "(on a bin) (robot-at r1 w0)", "a - product"));
   EXPECT_EQ(store_makespan_bound(far.problem), 0.0);
+}
+
+Plan read_plan(const std::string& text) {
+  Plan plan;
+  reasoner::Diagnostics diag;
+  EXPECT_TRUE(parse_plan_string(text, "plan.txt", plan, diag)) << diag.format_all(false);
+  return plan;
+}
+
+GroundTask ground_task(const Loaded& l) {
+  reasoner::Diagnostics diag;
+  auto task = ground(l.domain, l.problem, diag);
+  EXPECT_TRUE(task.has_value()) << diag.format_all(false);
+  return task ? std::move(*task) : GroundTask{};
+}
+
+// The robot carries a to the bin through the fridge's waypoint (3 + 3 s) where the direct move
+// takes 10 s: nothing to merge. With the direct move at 5 s, the two moves become one, the place
+// comes 1 s earlier, and the plan still validates.
+TEST(Shortcut, TwoMovesInARowBecomeTheShorterDirectOne) {
+  std::string init = "(robot-at r1 w1) (on a stock) (store-in a bin)";
+  std::string plan_text =
+      "0.000: (pick r1 a stock w1) [6.000]\n"
+      "6.001: (move r1 w1 w2) [3.000]\n"
+      "9.002: (move r1 w2 w3) [3.000]\n"
+      "12.003: (place r1 a bin w3) [4.000]\n";
+  Loaded slow = load(problem("r1", init, "(on a bin)", "a - product"));
+  EXPECT_FALSE(shortcut_plan(ground_task(slow), read_plan(plan_text), 0.001, nullptr).has_value());
+
+  std::string direct = problem("r1", init, "(on a bin)", "a - product");
+  direct.replace(direct.find("(= (travel-time w1 w3) 10)"), 26, "(= (travel-time w1 w3) 5)");
+  Loaded fast = load(direct);
+  ShortcutStats stats;
+  auto shorter = shortcut_plan(ground_task(fast), read_plan(plan_text), 0.001, nullptr, &stats);
+  ASSERT_TRUE(shorter.has_value());
+  EXPECT_EQ(stats.merged, 1u);
+  ASSERT_EQ(shorter->steps.size(), 3u) << format_plan(*shorter);
+  EXPECT_EQ(shorter->steps[1].action, "move");
+  EXPECT_EQ(shorter->steps[1].args, (std::vector<std::string>{"r1", "w1", "w3"}));
+  EXPECT_NEAR(shorter->makespan(), 15.002, 1e-9) << format_plan(*shorter);
+  auto report = validate(fast.domain, fast.problem, *shorter, {});
+  EXPECT_TRUE(report.valid) << report.summary();
+}
+
+// The waypoint in between is where the robot puts a down and picks it up again: the moves stay.
+TEST(Shortcut, AMoveWhoseEndIsUsedStays) {
+  std::string text = problem("r1", "(robot-at r1 w1) (on a stock) (store-in a fridge) (store-in a bin)", "(on a bin)",
+                             "a - product");
+  text.replace(text.find("(= (travel-time w1 w3) 10)"), 26, "(= (travel-time w1 w3) 5)");
+  Loaded l = load(text);
+  ShortcutStats stats;
+  auto shorter = shortcut_plan(ground_task(l), read_plan("0.000: (pick r1 a stock w1) [6.000]\n"
+                                                         "6.001: (move r1 w1 w2) [3.000]\n"
+                                                         "9.002: (place r1 a fridge w2) [4.000]\n"
+                                                         "13.003: (pick r1 a fridge w2) [6.000]\n"
+                                                         "19.004: (move r1 w2 w3) [3.000]\n"
+                                                         "22.005: (place r1 a bin w3) [4.000]\n"),
+                               0.001, nullptr, &stats);
+  EXPECT_EQ(stats.merged, 0u);
+  EXPECT_FALSE(shorter.has_value());
 }
 
 }  // namespace
