@@ -9,9 +9,10 @@ namespace restock::planner {
 
 namespace {
 
-/// Names the actions (or groundings) that can never start, at their location: errors when there
-/// is no plan (they are why, or part of it), warnings for the model's own errors (a negative
-/// duration, a division by zero) when there is one.
+/// Names the actions (or groundings) that can never start, at their location: errors when the
+/// search proved there is no plan (they are why, or part of it), otherwise (a plan, or a time-out
+/// that proves nothing) warnings for the model's own errors only (a negative duration, a division
+/// by zero).
 void report_actions_that_never_apply(const pddl::Domain& domain, const GroundTask& task, bool solved, Solution& s,
                                      reasoner::Diagnostics& diag) {
   auto report = [&](const reasoner::SourceLocation& at, const std::string& message) {
@@ -57,7 +58,7 @@ std::optional<Solution> solve(const pddl::Domain& domain, const pddl::Problem& p
   s.unreachable_goals = task->unreachable_goals;
   auto result = search(*task, search_options);
   s.outcome = result.outcome;
-  report_actions_that_never_apply(domain, *task, result.outcome == SearchOutcome::Solved, s, diag);
+  report_actions_that_never_apply(domain, *task, result.outcome != SearchOutcome::Unsolvable, s, diag);
   s.search = result.stats;
   s.makespan_bound = result.makespan_bound;
   if (result.outcome == SearchOutcome::Solved) {

@@ -1,5 +1,6 @@
 // `restock plan DOMAIN PROBLEM [--time-limit SECONDS] [--out PLANFILE]`: the temporal planner.
 // The plan goes to standard output in the IPC format; statistics and progress to standard error.
+#include <cmath>
 #include <csignal>
 #include <fstream>
 #include <iostream>
@@ -50,10 +51,26 @@ int report_solution(const planner::Solution& s, double time_limit, bool quiet) {
   }
   switch (s.outcome) {
     case planner::SearchOutcome::Solved: break;
-    case planner::SearchOutcome::TimedOut:
-      std::cerr << fmt::format("restock plan: time-out after {:g} s: no plan found{}\n", time_limit,
+    case planner::SearchOutcome::TimedOut: {
+      std::cerr << fmt::format("restock plan: time-out after {:g} s of CPU: no plan found{}\n", time_limit,
                                s.never_apply.empty() ? "" : " (the actions above never apply)");
+      // What was reached, and a limit that would likely do: the agenda's pace over what is left.
+      double suggest = 3 * time_limit;
+      const auto& st = s.search;
+      if (st.agenda_parts > 0) {
+        std::cerr << fmt::format("restock plan: reached: the goal agenda had planned {} of {} parts ({} states expanded)\n",
+                                 st.agenda_parts_planned, st.agenda_parts, st.expanded);
+        if (st.agenda_parts_planned > 0)
+          suggest = std::max(suggest, 1.5 * time_limit * static_cast<double>(st.agenda_parts) /
+                                          static_cast<double>(st.agenda_parts_planned));
+      } else {
+        std::cerr << fmt::format("restock plan: reached: {} states expanded, {} evaluated (grounding {:.2f} s)\n",
+                                 st.expanded, st.evaluated, s.grounding.seconds);
+      }
+      std::cerr << fmt::format("restock plan: try a larger --time-limit, e.g. --time-limit {:.0f}\n",
+                               std::ceil(suggest));
       return kTimeOut;
+    }
     case planner::SearchOutcome::Unsolvable:
       if (!s.unreachable_goals.empty()) {
         std::cerr << "restock plan: no plan: goals no plan can reach, even ignoring delete effects:\n";

@@ -22,6 +22,8 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
 #include "planner/kb_problem.h"
 #include "planner/store_bound.h"
 #include "planner/pddl/parser.h"
@@ -144,6 +146,8 @@ std::optional<Planned> plan_stage(knowledge::Store& store, const RunOptions& o, 
   planner::SearchOptions options;
   options.time_limit_s = o.time_limit;
   if (style == planner::DomainStyle::Clean) options.known_bound = planner::store_makespan_bound(problem);
+  // A long plan (thousands of products) shows its progress on a terminal.
+  if (!o.quiet && isatty(2)) options.progress = [](const std::string& line) { std::cerr << "restock run: " << line << "\n"; };
   if (!o.simulate) prepare_last_search(options);  // a simulated run may replan: searches after this one
   auto solution = planner::solve(domain, problem, options, diag);
   std::cerr << diag.format_all();
@@ -307,7 +311,7 @@ bool report_stage(knowledge::Store& store, const Placements& placements, const P
                     {"refrigerated", r[4]},
                     {"table", r[5]},
                     {"reason", r[6]},
-                    {"planned", with_goal.count(r[0]) > 0}});
+                    {"planned", solution.valid() && with_goal.count(r[0]) > 0}});
   }
   summary["products"] = rows;
   nlohmann::json findings = nlohmann::json::array();
@@ -335,7 +339,9 @@ bool report_stage(knowledge::Store& store, const Placements& placements, const P
       {"evaluated", solution.search.evaluated},
       {"ground_actions", solution.grounding.ground_actions}};
   summary["timings_s"] = timings;
-  std::vector<std::string> files = {"problem.pddl", "domain.pddl", "plan.txt", "summary.json", "gantt.svg"};
+  std::vector<std::string> files = {"problem.pddl", "domain.pddl"};
+  if (solution.valid()) files.push_back("plan.txt");
+  for (const char* f : {"summary.json", "gantt.svg"}) files.push_back(f);
   if (executed) {
     std::string log_text;
     for (const auto& line : executed->log) log_text += line + "\n";

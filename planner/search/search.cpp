@@ -227,6 +227,7 @@ class Searcher {
   double last_progress_ = 0;
   const Frozen* frozen_ = nullptr;
   double closed_at_ = 0;
+  double best_makespan_ = 0;  // while improving: the best plan's, for progress lines
 };
 
 void Searcher::hash(Node& n) const {
@@ -558,11 +559,16 @@ Plan Searcher::extract(const Node& n) const {
 void Searcher::progress(const char* phase, int h) {
   if (!options_.progress) return;
   double t = elapsed();
-  if (t - last_progress_ < 2.0) return;
+  if (t - last_progress_ < 1.0) return;
   last_progress_ = t;
-  char buf[200];
-  std::snprintf(buf, sizeof buf, "%s: %.1f s, expanded %zu, evaluated %zu, h %d", phase, t, stats_.expanded,
-                stats_.evaluated, h);
+  char buf[240];
+  int n = std::snprintf(buf, sizeof buf, "%s: %.1f s, expanded %zu, evaluated %zu, h %d", phase, t, stats_.expanded,
+                        stats_.evaluated, h);
+  if (best_makespan_ > 0 && n > 0 && static_cast<std::size_t>(n) < sizeof buf) {
+    n += std::snprintf(buf + n, sizeof buf - n, ", best makespan %.3f", best_makespan_);
+    if (closed_at_ > 0 && n > 0 && static_cast<std::size_t>(n) < sizeof buf)
+      std::snprintf(buf + n, sizeof buf - n, ", gap %.1f%%", 100.0 * (best_makespan_ / closed_at_ - 1.0));
+  }
   options_.progress(buf);
 }
 
@@ -739,6 +745,7 @@ std::optional<Node> Searcher::improve(double makespan, double patience) {
   // shorter). (The heuristic stays on the layered graph: the makespan term steers this search, and
   // the plan length in layers weighed against it measured better than the temporal relaxation.)
   std::optional<Node> best;
+  best_makespan_ = makespan;
   for (double w : {3.0, 1.5, 1.0}) {
     if (timed_out_) break;
     while (!timed_out_ && makespan > closed_at_ + options_.epsilon / 2) {
@@ -747,7 +754,7 @@ std::optional<Node> Searcher::improve(double makespan, double patience) {
       auto better = best_first(w, makespan, false);
       if (!better) break;
       best = std::move(better);
-      makespan = best->makespan;
+      makespan = best_makespan_ = best->makespan;
       ++stats_.plans_found;
       if (options_.progress) {
         char buf[120];
@@ -1108,6 +1115,8 @@ std::optional<SearchResult> Agenda::run() {
       timed_out_ = true;
       return std::nullopt;
     }
+    stats_.agenda_parts = part_goals_.size();
+    stats_.agenda_parts_planned = lo;
     Searcher searcher(proj.task, sub, &frozen);
     auto found = searcher.first_plan();
     const SearchStats& st = searcher.stats();
@@ -1146,6 +1155,7 @@ std::optional<SearchResult> Agenda::run() {
                    [](const PlanStep& a, const PlanStep& b) { return a.time < b.time; });
   result.outcome = SearchOutcome::Solved;
   result.makespan = makespan;
+  stats_.agenda_parts_planned = part_goals_.size();
   result.stats = stats_;
   return result;
 }
@@ -1177,7 +1187,10 @@ SearchResult search(const GroundTask& task, const SearchOptions& options) {
       agenda_stats = agenda.stats();
       if (r || agenda.timed_out()) {
         SearchResult result = r ? std::move(*r) : SearchResult{};
-        if (!r) result.outcome = SearchOutcome::TimedOut;
+        if (!r) {
+          result.outcome = SearchOutcome::TimedOut;
+          result.stats = agenda_stats;
+        }
         result.stats.search_s = cpu_seconds() - start;
         if (r) {
           result.stats.first_plan_s = result.stats.search_s;

@@ -40,6 +40,8 @@ struct SearchStats {
   int initial_h = 0;
   std::size_t symmetric_groups = 0, symmetric_objects = 0;  // interchangeable objects found
   std::size_t symmetric_pruned = 0;                         // successors not generated for them
+  // The goal agenda (when it planned): its parts, and how many had been planned when it stopped.
+  std::size_t agenda_parts = 0, agenda_parts_planned = 0;
 };
 
 enum class SearchOutcome { Solved, Unsolvable, TimedOut };
