@@ -383,6 +383,7 @@ bool Executor::run(const Plan& plan, const std::vector<Range>& ranges, Sink& sin
   if (slots_.size() < plan.slot_count) slots_.resize(plan.slot_count, 0);
   matched_.assign(plan.atom_relations.size(), kNoTuple);
   ranges_ = &ranges;
+  sorted_columns_.clear();  // relations may have changed since the last run
   return run_steps(plan.steps, 0, sink);
 }
 
@@ -531,10 +532,12 @@ bool Executor::run_steps(const std::vector<Step>& steps, std::size_t i, Sink& si
     }
     case Step::Kind::Aggregate: {
       AggregateSink agg(s);
-      // The aggregate body runs over whole relations; keep the outer ranges and matches intact.
-      std::vector<TupleId> saved = matched_;
-      run_steps(s.body, 0, agg);
-      matched_ = std::move(saved);
+      if (!range_count(s, agg.count)) {
+        // The aggregate body runs over whole relations; keep the outer ranges and matches intact.
+        std::vector<TupleId> saved = matched_;
+        run_steps(s.body, 0, agg);
+        matched_ = std::move(saved);
+      }
       Value result;
       switch (s.aggregate) {
         case AggregateOp::Count: result = from_number(static_cast<std::int32_t>(agg.count)); break;
@@ -553,6 +556,94 @@ bool Executor::run_steps(const std::vector<Step>& steps, std::size_t i, Sink& si
       return run_steps(steps, i + 1, sink);
     }
     case Step::Kind::Fail: return true;
+  }
+  return true;
+}
+
+namespace {
+
+bool uses_slot(const CExpr& e, std::uint32_t slot) {
+  if (e.op == CExpr::Op::Slot) return e.slot == slot;
+  for (const auto& a : e.args)
+    if (uses_slot(a, slot)) return true;
+  return false;
+}
+
+CompareOp flipped(CompareOp op) {
+  switch (op) {
+    case CompareOp::Lt: return CompareOp::Gt;
+    case CompareOp::Le: return CompareOp::Ge;
+    case CompareOp::Gt: return CompareOp::Lt;
+    case CompareOp::Ge: return CompareOp::Le;
+    default: return op;
+  }
+}
+
+}  // namespace
+
+bool Executor::range_count(const Step& s, std::uint64_t& count) {
+  if (s.aggregate != AggregateOp::Count || s.body.size() != 2) return false;
+  const Step& atom = s.body[0];
+  const Step& filter = s.body[1];
+  if ((atom.kind != Step::Kind::Lookup && atom.kind != Step::Kind::Scan) || atom.atom >= 0 || atom.first_only ||
+      atom.actions.size() != 1 || atom.actions[0].kind != ColumnAction::Kind::Bind)
+    return false;
+  // Floats are left to the filter: NaN compares with nothing, so they have no order to sort by.
+  if (filter.kind != Step::Kind::Filter || filter.compare_type == BaseType::Float) return false;
+  CompareOp op = filter.op;
+  if (op != CompareOp::Lt && op != CompareOp::Le && op != CompareOp::Gt && op != CompareOp::Ge) return false;
+  const std::uint32_t inner = atom.actions[0].slot;
+  const CExpr* outer = nullptr;
+  if (filter.lhs.op == CExpr::Op::Slot && filter.lhs.slot == inner && !uses_slot(filter.rhs, inner)) {
+    outer = &filter.rhs;
+  } else if (filter.rhs.op == CExpr::Op::Slot && filter.rhs.slot == inner && !uses_slot(filter.lhs, inner)) {
+    outer = &filter.lhs;
+    op = flipped(op);
+  } else {
+    return false;
+  }
+  std::vector<Value> key(atom.key.size());
+  if (!eval_key(atom, key.data())) {
+    count = 0;  // as the body: no tuple matches an undefined key
+    return true;
+  }
+  auto found = sorted_columns_.find({&atom, key});
+  if (found == sorted_columns_.end()) {
+    // Keys counted once each (a different key per outer tuple) gain nothing: keep the map small.
+    if (sorted_columns_.size() >= 4096) return false;
+    found = sorted_columns_.emplace(std::make_pair(&atom, std::move(key)), SortedColumn{}).first;
+  }
+  SortedColumn& column = found->second;
+  const std::vector<Value>& k = found->first.second;
+  // The first count of a key runs the body; the second sorts: one outer tuple pays no sort.
+  if (++column.uses == 1) return false;
+  const BaseType type = filter.compare_type;
+  auto less = [&](Value a, Value b) { return compare_values(a, b, type, symbols_) < 0; };
+  if (column.uses == 2) {
+    const Relation& r = *relations_[atom.relation];
+    const std::uint32_t c = atom.actions[0].column;
+    if (atom.kind == Step::Kind::Lookup) {
+      for (TupleId id = r.lookup(atom.index, k.data()); id != kNoTuple; id = r.next_in_chain(atom.index, id))
+        if (id < r.size()) column.values.push_back(r.tuple(id)[c]);
+    } else {
+      for (TupleId id = 0; id < r.size(); ++id) column.values.push_back(r.tuple(id)[c]);
+    }
+    std::sort(column.values.begin(), column.values.end(), less);
+  }
+  Value x;
+  if (!eval(*outer, x)) {
+    count = 0;  // the comparison is undefined for every tuple
+    return true;
+  }
+  const auto& v = column.values;
+  auto lo = std::lower_bound(v.begin(), v.end(), x, less) - v.begin();
+  auto hi = std::upper_bound(v.begin(), v.end(), x, less) - v.begin();
+  const auto n = static_cast<std::ptrdiff_t>(v.size());
+  switch (op) {
+    case CompareOp::Lt: count = static_cast<std::uint64_t>(lo); break;
+    case CompareOp::Le: count = static_cast<std::uint64_t>(hi); break;
+    case CompareOp::Gt: count = static_cast<std::uint64_t>(n - hi); break;
+    default: count = static_cast<std::uint64_t>(n - lo); break;
   }
   return true;
 }

@@ -150,6 +150,10 @@ class Executor {
   /// Evaluates a step's key columns into `key`; false when one is undefined.
   bool eval_key(const Step& s, Value* key);
   bool call(const CExpr& e, Value& out);
+  /// A count of one atom's tuples under one comparison with what is bound outside
+  /// (`count : { r(Q, T), Q < P }`, a rank) by binary search in the atom's values, sorted once per
+  /// run() and key; false when the aggregate is not of that shape (or the key was seen only once).
+  bool range_count(const Step& s, std::uint64_t& count);
 
   std::vector<Relation*> relations_;
   SymbolTable& symbols_;
@@ -158,6 +162,11 @@ class Executor {
   const std::vector<Range>* ranges_ = nullptr;
   std::vector<Value> scratch_;
   std::unordered_map<std::string, Regex> regex_cache_;
+  struct SortedColumn {
+    int uses = 0;
+    std::vector<Value> values;
+  };
+  std::map<std::pair<const Step*, std::vector<Value>>, SortedColumn> sorted_columns_;  // range_count
 };
 
 }  // namespace restock::reasoner
