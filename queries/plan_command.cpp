@@ -1,7 +1,9 @@
 // `restock plan DOMAIN PROBLEM [--time-limit SECONDS] [--out PLANFILE]`: the temporal planner.
 // The plan goes to standard output in the IPC format; statistics and progress to standard error.
+#include <algorithm>
 #include <cmath>
 #include <csignal>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -114,6 +116,7 @@ int run_plan(const PlanOptions& o) {
       std::cerr << "restock plan: unknown domain '" << o.style << "' (clean or popf-style)\n";
       return kUsageError;
     }
+    std::clock_t kb_started = std::clock();
     auto store = knowledge::Store::open(o.store.empty() ? knowledge::Store::default_location() : o.store, diag);
     std::cerr << diag.format_all();
     diag.clear();
@@ -122,6 +125,10 @@ int run_plan(const PlanOptions& o) {
     std::cerr << diag.format_all();
     diag.clear();
     if (!generated) return kInputError;
+    if (!o.quiet)
+      std::cerr << fmt::format("restock plan: knowledge base of store '{}': {} goals in {:.3f} s\n", store->name(),
+                               generated->goals.size(),
+                               static_cast<double>(std::clock() - kb_started) / CLOCKS_PER_SEC);
     for (const auto& [product, why] : generated->skipped)
       std::cerr << "restock plan: not planned: '" << product << "': " << why << "\n";
     if (!o.write_problem.empty()) {
@@ -148,7 +155,8 @@ int run_plan(const PlanOptions& o) {
   if (!ok) return kInputError;
   diag.clear();
   planner::SearchOptions options;
-  options.time_limit_s = o.time_limit;
+  // The limit is the whole command's: what reading (and the knowledge base) took is spent.
+  options.time_limit_s = std::max(0.01, o.time_limit - static_cast<double>(std::clock()) / CLOCKS_PER_SEC);
   options.anytime = !o.first;
   options.symmetry = !o.no_symmetry;
   options.known_bound = known_bound;

@@ -1216,6 +1216,7 @@ SearchResult search(const GroundTask& task, const SearchOptions& options) {
                             shorter->makespan(), cpu_seconds() - start, shortened.merged);
               options.progress(buf);
             }
+            result.unshortened = std::move(result.plan);
             result.plan = std::move(*shorter);
             result.makespan = result.plan.makespan();
           }
@@ -1225,8 +1226,11 @@ SearchResult search(const GroundTask& task, const SearchOptions& options) {
         // (on thousands of actions it finds nothing in its patience, and the symmetries' set-up
         // alone takes long); a round gives up after twice what the agenda took.
         double left = options.time_limit_s - (cpu_seconds() - start);
+        // The gap is closed when the plan is within the epsilon separations its steps need (the
+        // bound has none): nothing shorter is worth the search.
+        const double separations = 2 * options.epsilon * static_cast<double>(result.plan.steps.size());
         if (r && options.anytime && task.actions.size() <= kImproveAfterAgendaMaxActions && left > 0 &&
-            result.makespan > result.makespan_bound + options.epsilon / 2) {
+            result.makespan > result.makespan_bound + std::max(options.epsilon / 2, separations)) {
           SearchOptions rest = options;
           rest.time_limit_s = left;
           Searcher s(task, rest);
@@ -1235,6 +1239,7 @@ SearchResult search(const GroundTask& task, const SearchOptions& options) {
           if (better) {
             result.plan = s.extract(*better);
             result.makespan = better->makespan;
+            result.unshortened.reset();
           }
           result.stats.plans_found += s.stats().plans_found;
           result.stats.expanded += s.stats().expanded;

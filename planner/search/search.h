@@ -54,6 +54,9 @@ struct SearchResult {
   double makespan_bound = 0;
   SearchStats stats;
   bool exhausted = false;  // the whole reachable space was searched (unsolvable is proven)
+  // The plan as searched, when `plan` is its shortening (search/shortcut.h): what to fall back to
+  // should the validator disagree with the shortening's own check.
+  std::optional<Plan> unshortened;
 };
 
 SearchResult search(const GroundTask& task, const SearchOptions& options);
