@@ -208,6 +208,8 @@ class Searcher {
   void hash(Node& n) const;
   void progress(const char* phase, int h);
 
+  bool open_ends_fit(const Node& m, SnapRef ref) const;
+  double longest_gap(const Node& m, std::uint32_t from) const;
   bool better_step(const Node& a, const Node& b) const;
   std::optional<Node> hill_climb();
   std::optional<Node> best_first(double weight, double bound, bool greedy);
@@ -515,6 +517,7 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
     if (inv.kind != Formula::Kind::True && !holds(inv, StateView{m.atoms, m.fluents, r.duration})) return std::nullopt;
   }
   if (!schedule(m, rec, fixed_time, start_time)) return std::nullopt;
+  if (!open_ends_fit(m, ref)) return std::nullopt;
   if (ref.kind == StepRecord::Kind::Start)
     std::lower_bound(m.open.begin(), m.open.end(), Running{ref.id, 0, 0, 0, 0, {}})->start_time = rec->time;
   // The state's time is its latest step (scheduling may have moved earlier steps later); the
@@ -524,6 +527,63 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
   hash(m);
   ++stats_.generated;
   return m;
+}
+
+// The longest chain of ordering gaps from step `from` to the node's newest step (-inf when the
+// newest step does not follow it; also when the chain is too long to look through).
+double Searcher::longest_gap(const Node& m, std::uint32_t from) const {
+  const double ninf = -std::numeric_limits<double>::infinity();
+  const StepRecord* newest = m.last.get();
+  if (!newest || newest->index <= from || newest->index - from > 4096) return ninf;
+  std::vector<const StepRecord*> segment;  // newest first
+  for (const StepRecord* r = newest; r && r->index >= from; r = r->prev.get()) segment.push_back(r);
+  std::vector<double> dist(newest->index - from + 1, ninf);
+  dist[0] = 0;
+  for (auto it = segment.rbegin(); it != segment.rend(); ++it) {
+    const StepRecord* r = *it;
+    if (r->index == from) continue;
+    double d = ninf;
+    for (const auto& [j, gap] : r->preds)
+      if (j >= from && dist[j - from] > ninf) d = std::max(d, dist[j - from] + gap);
+    dist[r->index - from] = d;
+  }
+  return dist.back();
+}
+
+// An open action's end comes after every step that interferes with it, and after the end of every
+// open action whose invariant it would break; it comes at most its longest duration after its
+// start. A new step that a fixed chain of gaps puts too far after that start leaves no completion
+// whatever comes later (required concurrency: a fuse mended by the light of a match must be done
+// before the match burns out), so the node is not generated, as POPF's temporal network rejects
+// it. Only chains from the start count: steps that may still move later are left to the schedule.
+bool Searcher::open_ends_fit(const Node& m, SnapRef ref) const {
+  if (m.open.empty() || ref.kind == StepRecord::Kind::Til || !m.last) return true;
+  const Snap& mine = *m.last->snap;
+  const GroundAction* started = ref.kind == StepRecord::Kind::Start ? &task_.actions[ref.id] : nullptr;
+  std::vector<AtomId> protects;
+  double started_duration = 0;
+  if (started) {
+    protects = started->invariant_atoms;
+    std::sort(protects.begin(), protects.end());
+    protects.erase(std::unique(protects.begin(), protects.end()), protects.end());
+    started_duration = m.last->duration;
+  }
+  for (const auto& a : m.open) {
+    if (started && a.action == ref.id) continue;
+    const Snap& end = task_.actions[a.action].end;
+    bool touches = intersects(mine.reads, end.writes) || intersects(mine.writes, end.reads) ||
+                   intersects(mine.writes, end.writes) || intersects(mine.fluent_reads, end.fluent_writes) ||
+                   intersects(mine.fluent_writes, end.fluent_reads) ||
+                   intersects(mine.fluent_writes, end.fluent_writes);
+    bool protected_by_it = started && intersects(protects, end.writes);
+    if (!touches && !protected_by_it) continue;
+    double gap = longest_gap(m, a.start_index);
+    if (!std::isfinite(gap)) continue;
+    double need = gap + options_.epsilon;
+    if (protected_by_it) need = std::max(need, gap + started_duration + options_.epsilon);
+    if (need > a.max_duration + 1e-9) return false;
+  }
+  return true;
 }
 
 int Searcher::evaluate(Node& n, std::vector<std::uint32_t>* helpful) {

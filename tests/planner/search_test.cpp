@@ -296,6 +296,57 @@ TEST(Search, RequiredConcurrencyInstantInsideDurative) {
   EXPECT_NEAR(r.makespan, 10, 1e-9);
 }
 
+// Required concurrency at scale: a candle burns 5 s, soldering a wire takes 2 s by its light and
+// both hands, so each candle serves two wires and no more, and there are just enough candles. A
+// solder started too late for the candle's light to last has no completion: pruning it when it is
+// generated (the candle's end must follow it) keeps the search linear; without that, hill-climbing
+// burned through candles and best-first search took seconds at 8 candles and minutes at 12.
+const char* kCandles = R"(
+(define (domain candles)
+  (:requirements :typing :durative-actions)
+  (:types candle wire)
+  (:predicates (hands-free) (unlit ?c - candle) (burning ?c - candle) (soldered ?w - wire))
+  (:durative-action light
+    :parameters (?c - candle)
+    :duration (= ?duration 5)
+    :condition (at start (unlit ?c))
+    :effect (and (at start (not (unlit ?c))) (at start (burning ?c)) (at end (not (burning ?c)))))
+  (:durative-action solder
+    :parameters (?w - wire ?c - candle)
+    :duration (= ?duration 2)
+    :condition (and (at start (hands-free)) (over all (burning ?c)))
+    :effect (and (at start (not (hands-free))) (at end (soldered ?w)) (at end (hands-free)))))
+)";
+
+std::string candle_problem(int candles, int wires) {
+  std::string objects, init = "(hands-free)", goal;
+  for (int i = 0; i < candles; ++i) {
+    objects += " c" + std::to_string(i);
+    init += " (unlit c" + std::to_string(i) + ")";
+  }
+  objects += " - candle";
+  for (int i = 0; i < wires; ++i) {
+    objects += " w" + std::to_string(i);
+    goal += " (soldered w" + std::to_string(i) + ")";
+  }
+  return "(define (problem p) (:domain candles) (:objects" + objects + " - wire) (:init " + init + ") (:goal (and" +
+         goal + ")))";
+}
+
+TEST(Search, RequiredConcurrencyScalesWhenEveryCandleMustServeTwoWires) {
+  for (int candles : {4, 12, 24}) {
+    Problem t = load(kCandles, candle_problem(candles, 2 * candles - 1));
+    ASSERT_TRUE(t.ok);
+    std::clock_t started = std::clock();
+    SearchResult r = search(t.task, first_plan(10.0));
+    double cpu = static_cast<double>(std::clock() - started) / CLOCKS_PER_SEC;
+    ASSERT_TRUE(ValidPlan(t, r)) << candles << " candles";
+    // Two wires per candle, one after the other: 4 s of work and the epsilons per candle.
+    EXPECT_LT(r.makespan, 4.0 * candles + 0.01 * candles) << format_plan(r.plan);
+    EXPECT_LT(cpu, 1.0) << candles << " candles";
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // The temporal relaxed planning graph heuristic
 
