@@ -44,6 +44,11 @@ FEATURES = ["twins", "neg", "disj", "cond", "num", "til"]
 SCALED_N = [4, 16, 32, 64]
 SCALED_ROBOTS = [1, 2]
 ALL_SUITES = ["ipc", "features", "scaled"]
+# Not in the default run: stores generated over the catalogue (gen_store.py), planned from their
+# knowledge base as `restock plan --query` does, at delivery sizes.
+STORE_SCALE_N = [100, 1000, 10000]
+STORE_SCALE_ROBOTS = [1, 2, 3]
+KNOWN_SUITES = ALL_SUITES + ["store-scale"]
 
 CPU_GRACE_S = 1          # RLIMIT_CPU soft limit = ceil(S) + this (SIGXCPU), hard limit 2 s later (SIGKILL)
 VALIDATE_MIN_TIMEOUT_S = 30
@@ -218,6 +223,27 @@ def scaled_problems(shared, work):
     return out
 
 
+def store_scale_problems(work):
+    gen = SCRIPT_DIR / "gen_store.py"
+    sdir = work / "store-scale"
+    sdir.mkdir(parents=True, exist_ok=True)
+    out = []
+    for n in STORE_SCALE_N:
+        for robots in STORE_SCALE_ROBOTS:
+            store = sdir / ("store-%d-r%d" % (n, robots))
+            if store.exists():
+                shutil.rmtree(store)
+            res = subprocess.run([sys.executable, str(gen), str(n), str(robots), str(store)], capture_output=True,
+                                 text=True)
+            if res.returncode != 0:
+                raise SetupError("gen_store.py %d %d failed: %s" % (n, robots, res.stderr.strip()))
+            out.append({"suite": "store-scale", "group": "store", "name": "N=%d R=%d" % (n, robots), "n": n,
+                        "robots": robots, "store_dir": str(store),
+                        "domain_file": str(PROJECT_ROOT / "planner" / "domains" / "restock.pddl"),
+                        "problem_file": str(store / "problem.pddl")})
+    return out
+
+
 # --------------------------------------------------------------------------- parsing restock's output
 
 GROUNDED_RE = re.compile(r"grounded (\d+) actions \((\d+) lifted\), (\d+) atoms, (\d+) fluents in ([0-9.]+) s")
@@ -225,6 +251,8 @@ FOUND_RE = re.compile(r"(plan found|better plan): makespan ([0-9.]+) after ([0-9
 SEARCH_RE = re.compile(r"expanded (\d+) states, evaluated (\d+), search ([0-9.]+) s \(first plan ([0-9.]+) s\)")
 SEARCHING_RE = re.compile(r"^restock plan: (hill-climbing|best-first|improving|expanded)", re.M)
 VALID_RE = re.compile(r"Plan valid, makespan ([0-9.eE+-]+)")
+KNOWLEDGE_RE = re.compile(r"knowledge base of store '[^']*': (\d+) goals in ([0-9.]+) s")
+BOUND_RE = re.compile(r"makespan bound ([0-9.]+), gap ([0-9.-]+)%")
 MEMORY_RE = re.compile(r"bad_alloc|out of memory|cannot allocate|std::length_error", re.I)
 
 
@@ -243,6 +271,10 @@ def parse_stderr(text):
     if m:
         info["search"] = {"expanded": int(m.group(1)), "evaluated": int(m.group(2)),
                           "seconds": float(m.group(3)), "first_plan_s": float(m.group(4))}
+    m = KNOWLEDGE_RE.search(text)
+    info["knowledge"] = {"goals": int(m.group(1)), "seconds": float(m.group(2))} if m else None
+    m = BOUND_RE.search(text)
+    info["bound"] = {"makespan": float(m.group(1)), "gap_percent": float(m.group(2))} if m else None
     return info
 
 
@@ -334,7 +366,12 @@ class Job:
 
     def start(self):
         a = self.args
-        cmd = [a.restock, "plan", self.p["domain_file"], self.p["problem_file"], "--time-limit", "%g" % a.time_limit]
+        if "store_dir" in self.p:
+            cmd = [a.restock, "plan", "--query", "store_in(P, T)", "--store", self.p["store_dir"],
+                   "--write-problem", self.p["problem_file"], "--time-limit", "%g" % a.time_limit]
+        else:
+            cmd = [a.restock, "plan", self.p["domain_file"], self.p["problem_file"], "--time-limit",
+                   "%g" % a.time_limit]
         self.child = Child(cmd, self.base.with_suffix(".plan"), self.base.with_suffix(".err"),
                            a.time_limit, 2 * a.time_limit, a.memory_limit)
         self.phase = "plan"
@@ -368,14 +405,16 @@ class Job:
         rec = dict(self.p)
         rec.update({"rc": r["rc"], "signal": r["signal"], "cpu_s": r["cpu_s"], "wall_s": r["wall_s"],
                     "peak_mb": r["peak_mb"], "grounded": info["grounded"], "plans": info["plans"],
-                    "search": info["search"], "plan_file": str(self.base.with_suffix(".plan")),
+                    "search": info["search"], "knowledge": info["knowledge"], "bound": info["bound"],
+                    "plan_file": str(self.base.with_suffix(".plan")),
                     "stderr_file": str(self.base.with_suffix(".err")), "message": "",
                     "solved": False, "valid": False, "makespan": None, "validate": None})
         # Time to the first plan: grounding time + the planner's "plan found ... after T s" (its search
         # clock: wall time of a single-threaded process, which is its CPU time when it has a core).
         first = next((x for x in info["plans"] if x["first"]), None)
         g = info["grounded"]["seconds"] if info["grounded"] else 0.0
-        rec["first_plan_s"] = g + first["after_s"] if first else None
+        k = info["knowledge"]["seconds"] if info["knowledge"] else 0.0
+        rec["first_plan_s"] = k + g + first["after_s"] if first else None
         rec["best_planner_makespan"] = info["plans"][-1]["makespan"] if info["plans"] else None
         rec["status"] = classify(r, err, info, a.time_limit)
         if rec["status"] != "solved":
@@ -617,6 +656,23 @@ def scaled_table(recs, refs):
     return header, rows
 
 
+def store_scale_table(recs):
+    header = ["products", "robots", "status", "knowledge s", "grounding s", "first plan s", "makespan", "bound",
+              "gap %", "CPU s", "peak MB"]
+    rows = []
+    for r in sorted(recs, key=lambda r: (r["n"], r["robots"])):
+        g = r["grounded"]["seconds"] if r.get("grounded") else None
+        k = r["knowledge"]["seconds"] if r.get("knowledge") else None
+        b = r.get("bound") or {}
+        gap = None
+        if r["valid"] and b.get("makespan"):
+            gap = 100.0 * (r["makespan"] / b["makespan"] - 1.0)
+        rows.append([str(r["n"]), str(r["robots"]), "valid" if r["valid"] else r["status"], fmt_num(k), fmt_num(g),
+                     fmt_num(r["first_plan_s"]), fmt_num(r["makespan"], 3), fmt_num(b.get("makespan"), 3),
+                     fmt_num(gap, 1), fmt_num(r["cpu_s"]), "%.0f" % r["peak_mb"]])
+    return header, rows
+
+
 def failure_lines(recs):
     """One line per run without a valid plan: where, what, and the log file."""
     out = []
@@ -658,6 +714,12 @@ def build_report(records, refs, args, meta, markdown):
                   "", "first plan s: grounding + the planner's clock at its first plan; s to POPF's makespan: the same "
                   "for the first plan at least as short as POPF's; CPU s: the whole run "
                   "(anytime improvement included); makespan: of the printed (best) plan, from restock validate."]
+    if "store-scale" in by_suite:
+        parts += ["", h("Stores over the catalogue (gen_store.py N R, restock plan --query 'store_in(P, T)')"),
+                  render(*store_scale_table(by_suite["store-scale"])), "",
+                  "first plan s: knowledge base + grounding + the search's clock at its first plan (all CPU); "
+                  "bound: the store's makespan bound (planner/store_bound.h); gap: makespan over bound; "
+                  "CPU s: the whole process, improvement and validation included."]
     if "ipc" in by_suite:
         parts += ["", h("IPC sample (first %d instances per domain)" % args.instances),
                   render(*ipc_table(by_suite["ipc"], refs)), ""]
@@ -691,7 +753,8 @@ def main(argv=None):
                                                        str(PROJECT_ROOT.parent / "shared" / "benchmarks" / "pddl")),
                     help="shared benchmark folder (default $RESTOCK_SHARED, else ../shared/benchmarks/pddl)")
     ap.add_argument("--time-limit", type=float, default=60.0, help="CPU seconds per problem (default 60)")
-    ap.add_argument("--suites", default=",".join(ALL_SUITES), help="comma list of ipc,features,scaled")
+    ap.add_argument("--suites", default=",".join(ALL_SUITES),
+                    help="comma list of ipc,features,scaled (the default) and store-scale")
     ap.add_argument("--domains", default=None, help="IPC domains: comma list of globs on the folder name")
     ap.add_argument("--instances", type=int, default=5, help="instances per IPC domain (default 5)")
     ap.add_argument("-j", "--jobs", type=int, default=1, help="parallel runs (default 1; figures are for -j 1)")
@@ -709,9 +772,9 @@ def main(argv=None):
 
     try:
         suites = [s.strip() for s in args.suites.split(",") if s.strip()]
-        bad = [s for s in suites if s not in ALL_SUITES]
+        bad = [s for s in suites if s not in KNOWN_SUITES]
         if bad:
-            raise SetupError("unknown suite %s (use %s)" % (",".join(bad), ",".join(ALL_SUITES)))
+            raise SetupError("unknown suite %s (use %s)" % (",".join(bad), ",".join(KNOWN_SUITES)))
         if args.time_limit <= 0 or args.jobs < 1 or args.instances < 1:
             raise SetupError("--time-limit, -j and --instances must be positive")
         restock = shutil.which(args.restock) if os.sep not in args.restock else args.restock
@@ -733,6 +796,8 @@ def main(argv=None):
             problems += feature_problems(shared)
         if "scaled" in suites:
             problems += scaled_problems(shared, work)
+        if "store-scale" in suites:
+            problems += store_scale_problems(work)
         if "ipc" in suites:
             problems += ipc_problems(shared, globs, args.instances)
         if not problems:
