@@ -11,7 +11,7 @@ packages=(
   build-essential cmake pkg-config python3 clang-format
   libeigen3-dev libsuitesparse-dev libsimbody-dev liburdfdom-dev libapriltag-dev
   libopencv-dev libosmesa6-dev libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libedit-dev libpng-dev gringo clang
+  libgtest-dev libgmock-dev libbenchmark-dev libedit-dev libpng-dev libjemalloc-dev gringo clang
 )
 
 missing=()

@@ -21,3 +21,16 @@ add_executable(restock main.cpp)
 target_link_libraries(restock PRIVATE restock_queries restock_warnings)
 set_target_properties(restock PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_compile_definitions(restock PRIVATE RESTOCK_VERSION="${PROJECT_VERSION}")
+
+# jemalloc for the command: the planner and the reasoner make many small allocations, and glibc's
+# allocator spent 40% of a 10,000-product search consolidating and unlinking chunks (first plan
+# 3.8 s with jemalloc where glibc's took 5.3-6.4 s; same-generation on a binary tree: 0.88 -> 0.61 s).
+# Not under the sanitizers, which bring their own allocator.
+if(NOT RESTOCK_SANITIZE AND NOT RESTOCK_FUZZ)
+  find_library(RESTOCK_JEMALLOC NAMES jemalloc)
+  if(RESTOCK_JEMALLOC)
+    target_link_libraries(restock PRIVATE ${RESTOCK_JEMALLOC})
+  else()
+    message(WARNING "jemalloc not found (Debian package libjemalloc-dev): restock uses glibc's allocator")
+  endif()
+endif()
