@@ -1031,6 +1031,7 @@ class Projector {
   Projection project(const std::vector<std::uint32_t>& actions, const std::vector<const Formula*>& goals,
                      const std::vector<bool>& atoms, const std::vector<double>& fluents) {
     p_ = Projection();
+    p_.task.actions.reserve(actions.size());
     for (auto a : actions) p_.task.actions.push_back(action(full_.actions[a]));
     p_.task.goal.kind = Formula::Kind::And;
     for (const Formula* g : goals) p_.task.goal.children.push_back(formula(*g));
