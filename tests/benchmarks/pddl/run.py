@@ -169,7 +169,7 @@ def instance_number(path):
     return int(m.group(1)) if m else 0
 
 
-def ipc_problems(shared, globs, count):
+def ipc_problems(shared, globs, count, number_range=None):
     base = shared / "ipc"
     if not base.is_dir():
         raise SetupError("no IPC domains: %s is not a folder" % base)
@@ -177,7 +177,11 @@ def ipc_problems(shared, globs, count):
     for d in sorted(p for p in base.iterdir() if p.is_dir()):
         if globs and not any(fnmatch.fnmatch(d.name, g) for g in globs):
             continue
-        instances = sorted((d / "instances").glob("instance-*.pddl"), key=instance_number)[:count]
+        instances = sorted((d / "instances").glob("instance-*.pddl"), key=instance_number)
+        if number_range:
+            instances = [i for i in instances if number_range[0] <= instance_number(i) <= number_range[1]]
+        else:
+            instances = instances[:count]
         for inst in instances:
             k = instance_number(inst)
             dom = d / "domains" / ("domain-%d.pddl" % k)
@@ -373,7 +377,7 @@ class Job:
             cmd = [a.restock, "plan", self.p["domain_file"], self.p["problem_file"], "--time-limit",
                    "%g" % a.time_limit]
         self.child = Child(cmd, self.base.with_suffix(".plan"), self.base.with_suffix(".err"),
-                           a.time_limit, 2 * a.time_limit, a.memory_limit)
+                           a.time_limit, a.wall_factor * a.time_limit, a.memory_limit)
         self.phase = "plan"
 
     def step(self):
@@ -583,6 +587,34 @@ def ipc_table(recs, refs):
     return header, rows
 
 
+SIZE_BUCKET = 5  # instances per column of the coverage-by-size table
+
+
+def ipc_size_table(recs):
+    """Valid plans per domain and instance bucket (instance numbers grow with size in the IPC sets)."""
+    buckets = sorted(set((instance_number(Path(r["problem_file"])) - 1) // SIZE_BUCKET for r in recs))
+    names = ["%d-%d" % (b * SIZE_BUCKET + 1, (b + 1) * SIZE_BUCKET) for b in buckets]
+    header = ["domain"] + ["instances " + n for n in names] + ["all"]
+    rows = []
+    totals = {b: [0, 0] for b in buckets}
+    for dom, rs in sorted(group_by(recs, "group").items()):
+        row = [dom]
+        for b in buckets:
+            inb = [r for r in rs if (instance_number(Path(r["problem_file"])) - 1) // SIZE_BUCKET == b]
+            v = sum(r["valid"] for r in inb)
+            totals[b][0] += v
+            totals[b][1] += len(inb)
+            row.append("%d / %d" % (v, len(inb)) if inb else "–")
+        v = sum(r["valid"] for r in rs)
+        row.append("%d / %d" % (v, len(rs)))
+        rows.append(row)
+    all_v = sum(t[0] for t in totals.values())
+    all_n = sum(t[1] for t in totals.values())
+    rows.append(["all"] + ["%d / %d" % tuple(totals[b]) for b in buckets] +
+                ["%d / %d (%.0f%%)" % (all_v, all_n, 100.0 * all_v / all_n if all_n else 0.0)])
+    return header, rows
+
+
 def ipc_totals(recs, refs):
     """Coverage lines: all domains run, and the domains with reference results."""
     lines = []
@@ -721,10 +753,14 @@ def build_report(records, refs, args, meta, markdown):
                   "bound: the store's makespan bound (planner/store_bound.h); gap: makespan over bound; "
                   "CPU s: the whole process, improvement and validation included."]
     if "ipc" in by_suite:
-        parts += ["", h("IPC sample (first %d instances per domain)" % args.instances),
+        which = ("instances %s" % args.instance_range) if getattr(args, "instance_range", None) else (
+            "first %d instances" % args.instances)
+        parts += ["", h("IPC sample (%s per domain)" % which),
                   render(*ipc_table(by_suite["ipc"], refs)), ""]
         tot = ipc_totals(by_suite["ipc"], refs)
         parts += [("- " if markdown else "") + t for t in tot]
+        if any(instance_number(Path(r["problem_file"])) > SIZE_BUCKET for r in by_suite["ipc"]):
+            parts += ["", h("IPC coverage by instance size (valid plans / run)"), render(*ipc_size_table(by_suite["ipc"]))]
         parts += ["", "Medians over the runs with a valid plan. Reference: POPF, OPTIC, TFD at 60 s CPU, "
                   "checked with VAL (shared README)."]
     touts = [r for r in records if r["status"].startswith("time-out")]
@@ -757,6 +793,11 @@ def main(argv=None):
                     help="comma list of ipc,features,scaled (the default) and store-scale")
     ap.add_argument("--domains", default=None, help="IPC domains: comma list of globs on the folder name")
     ap.add_argument("--instances", type=int, default=5, help="instances per IPC domain (default 5)")
+    ap.add_argument("--wall-factor", type=float, default=2.0,
+                    help="wall-clock limit per run as a multiple of --time-limit (default 2; more on a loaded "
+                         "machine, where a run gets less than a core)")
+    ap.add_argument("--instance-range", default=None, metavar="A-B",
+                    help="IPC instances numbered A to B instead of the first --instances (e.g. 6-20 or 1-20)")
     ap.add_argument("-j", "--jobs", type=int, default=1, help="parallel runs (default 1; figures are for -j 1)")
     ap.add_argument("--memory-limit", type=int, default=8192,
                     help="address-space limit per run in MB (RLIMIT_AS; 0 = none; default 8192)")
@@ -765,7 +806,8 @@ def main(argv=None):
     ap.add_argument("--markdown", nargs="?", const="-", default=None, metavar="FILE",
                     help="also write the tables as markdown, to FILE or (without FILE) to standard output")
     ap.add_argument("--report", default=None, metavar="FILE",
-                    help="do not run: print the tables of a --json FILE of an earlier run again")
+                    help="do not run: print the tables of a --json FILE of an earlier run again (FILE,FILE,...: "
+                         "several runs as one)")
     args = ap.parse_args(argv)
     if args.report:
         return reprint(args)
@@ -775,8 +817,8 @@ def main(argv=None):
         bad = [s for s in suites if s not in KNOWN_SUITES]
         if bad:
             raise SetupError("unknown suite %s (use %s)" % (",".join(bad), ",".join(KNOWN_SUITES)))
-        if args.time_limit <= 0 or args.jobs < 1 or args.instances < 1:
-            raise SetupError("--time-limit, -j and --instances must be positive")
+        if args.time_limit <= 0 or args.jobs < 1 or args.instances < 1 or args.wall_factor < 1:
+            raise SetupError("--time-limit, -j and --instances must be positive, --wall-factor at least 1")
         restock = shutil.which(args.restock) if os.sep not in args.restock else args.restock
         if not restock or not os.access(restock, os.X_OK):
             raise SetupError("restock binary not found or not executable: %s" % args.restock)
@@ -799,7 +841,13 @@ def main(argv=None):
         if "store-scale" in suites:
             problems += store_scale_problems(work)
         if "ipc" in suites:
-            problems += ipc_problems(shared, globs, args.instances)
+            number_range = None
+            if args.instance_range:
+                m = re.fullmatch(r"(\d+)-(\d+)", args.instance_range)
+                if not m or int(m.group(1)) > int(m.group(2)):
+                    raise SetupError("--instance-range wants A-B with A <= B, not %s" % args.instance_range)
+                number_range = (int(m.group(1)), int(m.group(2)))
+            problems += ipc_problems(shared, globs, args.instances, number_range)
         if not problems:
             raise SetupError("no problems selected")
     except SetupError as e:
@@ -810,7 +858,7 @@ def main(argv=None):
             "restock": args.restock, "restock_version": version_of(args.restock), "git": git_rev(),
             "host": platform.node(), "cpus": os.cpu_count(), "python": platform.python_version(),
             "time_limit_s": args.time_limit, "jobs": args.jobs, "memory_limit_mb": args.memory_limit,
-            "instances": args.instances, "suites": suites, "domains": args.domains, "shared": str(shared),
+            "instances": args.instances, "instance_range": args.instance_range, "suites": suites, "domains": args.domains, "shared": str(shared),
             "work": str(work)}
     log("restock %s (%s): %d problems, %g s CPU each, -j %d, logs in %s" % (
         meta["restock_version"], meta["git"], len(problems), args.time_limit, args.jobs, work / "runs"))
@@ -832,12 +880,16 @@ def main(argv=None):
 
 def reprint(args):
     """--report: the tables of a saved run, with the reference results read again from the shared README."""
-    try:
-        data = json.loads(Path(args.report).read_text())
-        meta, records = data["meta"], data["runs"]
-    except (OSError, ValueError, KeyError) as e:
-        log("run.py: cannot read %s: %s" % (args.report, e))
-        return 2
+    # Several saved runs (a comma list: parts of a long benchmark run in turn) print as one.
+    meta, records = None, []
+    for path in args.report.split(","):
+        try:
+            data = json.loads(Path(path).read_text())
+            meta = meta or data["meta"]
+            records += data["runs"]
+        except (OSError, ValueError, KeyError) as e:
+            log("run.py: cannot read %s: %s" % (path, e))
+            return 2
     shared = Path(os.environ.get("RESTOCK_SHARED", meta.get("shared", args.shared)))
     if "--shared" in sys.argv:
         shared = Path(args.shared)
@@ -845,6 +897,7 @@ def reprint(args):
     for w in refs["warnings"]:
         log("warning: " + w)
     args.time_limit, args.jobs, args.instances = meta["time_limit_s"], meta["jobs"], meta["instances"]
+    args.instance_range = meta.get("instance_range")
     print_reports(records, refs, args, meta)
     return 0
 
