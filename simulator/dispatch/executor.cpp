@@ -391,6 +391,7 @@ class Executor {
   std::unique_ptr<SimTK::Integrator> integrator_;
   std::vector<std::deque<std::pair<planner::PlanStep, double>>> queues_;  // per robot: step, planned start
   std::vector<Activity> activities_;
+  std::vector<std::string> waiting_on_;  // per robot: the knowledge-base condition its next step waits for
   std::map<std::string, double> listed_mass_;
   std::map<std::string, double> quiet_s_;  // how long each product has been still
   std::set<std::pair<std::string, int>> reserved_;
@@ -599,6 +600,7 @@ bool Executor::set_up() {
   integrator_->setMaximumStepSize(0.02);  // no contact is stepped over
   integrator_->initialize(state);
   activities_.resize(scene_->robots().size());
+  waiting_on_.resize(scene_->robots().size());
   queues_.resize(scene_->robots().size());
   // Each base's odometry from its start (it knows where it starts), and its pose graph.
   const auto landmarks = perception::table_landmarks(world);
@@ -1200,8 +1202,16 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
     finish(robot, why);
     return true;
   };
+  // A precondition the knowledge base refuses: remembered, so that a step that waits too long
+  // names what it waited for.
+  auto refused = [&](const std::string& query, bool wanted = true) {
+    if (holds(query) == wanted) return false;
+    waiting_on_[robot] = wanted ? query + " does not hold" : query + " holds";
+    return true;
+  };
+  waiting_on_[robot].clear();
   if (step.action == "move" && step.args.size() == 3) {
-    if (!holds("now_robot_at(" + dl_symbol(rname) + ", " + dl_symbol(step.args[1]) + ")")) return false;
+    if (refused("now_robot_at(" + dl_symbol(rname) + ", " + dl_symbol(step.args[1]) + ")")) return false;
     const knowledge::Waypoint* from = world.waypoint(step.args[1]);
     const knowledge::Waypoint* to = world.waypoint(step.args[2]);
     if (!from || !to) return fail("unknown waypoint");
@@ -1216,9 +1226,9 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
   if (step.action == "pick" && step.args.size() == 4) {
     const std::string& p = step.args[1];
     const std::string& t = step.args[2];
-    if (!holds("now_robot_at(" + dl_symbol(rname) + ", " + dl_symbol(step.args[3]) + ")") ||
-        !holds("now_on(" + dl_symbol(p) + ", " + dl_symbol(t) + ", _)") ||
-        holds("now_held(" + dl_symbol(rname) + ", _)"))
+    if (refused("now_robot_at(" + dl_symbol(rname) + ", " + dl_symbol(step.args[3]) + ")") ||
+        refused("now_on(" + dl_symbol(p) + ", " + dl_symbol(t) + ", _)") ||
+        refused("now_held(" + dl_symbol(rname) + ", _)", false))
       return false;
     a.product = p;
     a.table = t;
@@ -1249,8 +1259,8 @@ bool Executor::start_action(std::size_t robot, const planner::PlanStep& step, do
   if (step.action == "place" && step.args.size() == 4) {
     const std::string& p = step.args[1];
     const std::string& t = step.args[2];
-    if (!holds("now_held(" + dl_symbol(rname) + ", " + dl_symbol(p) + ")") ||
-        !holds("now_robot_at(" + dl_symbol(rname) + ", " + dl_symbol(step.args[3]) + ")"))
+    if (refused("now_held(" + dl_symbol(rname) + ", " + dl_symbol(p) + ")") ||
+        refused("now_robot_at(" + dl_symbol(rname) + ", " + dl_symbol(step.args[3]) + ")"))
       return false;
     if (!holds("goal_on(" + dl_symbol(p) + ", " + dl_symbol(t) + ")")) {
       replan_needed("'" + p + "' no longer belongs on '" + t + "'");
@@ -1578,9 +1588,12 @@ std::optional<ExecutionResult> Executor::run(const planner::Plan& plan) {
             last_progress = now;
           } else {
             if (waiting_since[r] < 0) waiting_since[r] = now;
-            if (now - waiting_since[r] > 30)
-              replan_needed("the preconditions of (" + step.action + " ...) of " + scene_->robots()[r].name +
-                            " did not hold for 30 s");
+            if (now - waiting_since[r] > 30) {
+              std::string text = "(" + step.action;
+              for (const auto& x : step.args) text += " " + x;
+              replan_needed("the preconditions of " + text + ") of " + scene_->robots()[r].name +
+                            " did not hold for 30 s" + (waiting_on_[r].empty() ? "" : ": " + waiting_on_[r]));
+            }
           }
         }
       }
