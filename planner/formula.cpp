@@ -6,6 +6,17 @@
 
 namespace restock::planner {
 
+double numeric_effect(NumericEffect::Kind kind, double old, double value) {
+  switch (kind) {
+    case NumericEffect::Kind::Assign: return value;
+    case NumericEffect::Kind::Increase: return old + value;
+    case NumericEffect::Kind::Decrease: return old - value;
+    case NumericEffect::Kind::ScaleUp: return old * value;
+    case NumericEffect::Kind::ScaleDown: return value == 0 ? std::nan("") : old / value;
+  }
+  return std::nan("");
+}
+
 double evaluate(const NumTerm& t, const StateView& s) {
   constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   switch (t.kind) {

@@ -17,6 +17,8 @@ struct StateView {
 /// The value of a numeric term; NaN when it uses an undefined fluent or divides by zero.
 double evaluate(const NumTerm& t, const StateView& s);
 bool holds(const Formula& f, const StateView& s);
+/// A fluent's value after a numeric effect: `old` changed by `value`; NaN for a scaling by zero.
+double numeric_effect(NumericEffect::Kind kind, double old, double value);
 /// Comparison with a small tolerance, as VAL compares numbers.
 bool compare(pddl::CompareOp op, double a, double b);
 

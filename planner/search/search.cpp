@@ -481,16 +481,7 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
       dels.insert(dels.end(), g.del.begin(), g.del.end());
       adds.insert(adds.end(), g.add.begin(), g.add.end());
       for (const auto& ne : g.numeric) {
-        double v = planner::evaluate(ne.value, view);
-        double old = n.fluents[ne.fluent];
-        double result = v;
-        switch (ne.kind) {
-          case NumericEffect::Kind::Assign: result = v; break;
-          case NumericEffect::Kind::Increase: result = old + v; break;
-          case NumericEffect::Kind::Decrease: result = old - v; break;
-          case NumericEffect::Kind::ScaleUp: result = old * v; break;
-          case NumericEffect::Kind::ScaleDown: result = v == 0 ? std::nan("") : old / v; break;
-        }
+        double result = numeric_effect(ne.kind, n.fluents[ne.fluent], planner::evaluate(ne.value, view));
         if (std::isnan(result)) return std::nullopt;
         assigned.emplace_back(ne.fluent, result);
       }

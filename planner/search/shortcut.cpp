@@ -287,14 +287,7 @@ class Shortener {
         dels.insert(dels.end(), g.del.begin(), g.del.end());
         adds.insert(adds.end(), g.add.begin(), g.add.end());
         for (const auto& ne : g.numeric) {
-          double v = evaluate(ne.value, view), old = fluents[ne.fluent], r = v;
-          switch (ne.kind) {
-            case NumericEffect::Kind::Assign: r = v; break;
-            case NumericEffect::Kind::Increase: r = old + v; break;
-            case NumericEffect::Kind::Decrease: r = old - v; break;
-            case NumericEffect::Kind::ScaleUp: r = old * v; break;
-            case NumericEffect::Kind::ScaleDown: r = v == 0 ? std::nan("") : old / v; break;
-          }
+          double r = numeric_effect(ne.kind, fluents[ne.fluent], evaluate(ne.value, view));
           if (std::isnan(r)) return false;
           assigned.emplace_back(ne.fluent, r);
         }
