@@ -8,9 +8,11 @@
 #include <sstream>
 
 #include <editline/readline.h>
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include "planner/kb_problem.h"
+#include "planner/store_bound.h"
 #include "planner/solve.h"
 #include "queries/format.h"
 #include "reasoner/parser.h"
@@ -339,6 +341,7 @@ void Repl::plan(const std::string& query) {
   }
   planner::SearchOptions options;
   options.time_limit_s = 5;
+  options.known_bound = planner::store_makespan_bound(problem);
   auto solution = planner::solve(domain, problem, options, diag);
   err_ << diag.format_all();
   if (!solution) return;
@@ -347,10 +350,10 @@ void Repl::plan(const std::string& query) {
     return;
   }
   out_ << planner::format_plan(generated->with_kb_names(solution->plan));
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "(%zu actions, makespan %.3f, valid)\n", solution->plan.steps.size(),
-                solution->makespan);
-  out_ << buf;
+  out_ << fmt::format("({} actions, makespan {:.3f}", solution->plan.steps.size(), solution->makespan);
+  if (solution->makespan_bound > 0)
+    out_ << fmt::format(", bound {:.3f}, gap {:.1f}%", solution->makespan_bound, solution->gap_percent());
+  out_ << ", valid)\n";
 }
 
 void Repl::help() { out_ << kHelp; }

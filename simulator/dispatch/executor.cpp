@@ -16,6 +16,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "planner/kb_problem.h"
+#include "planner/store_bound.h"
 #include "planner/pddl/parser.h"
 #include "planner/solve.h"
 #include "simulator/control/controllers.h"
@@ -1511,13 +1512,14 @@ bool Executor::replan() {
   }
   planner::SearchOptions search;
   search.time_limit_s = options_.plan_time_limit_s;
+  search.known_bound = planner::store_makespan_bound(problem);
   auto solution = planner::solve(domain, problem, search, diag);
   if (!solution || !solution->valid()) {
     log("replan failed: no valid plan for the remaining goals");
     return false;
   }
-  log(fmt::format("replan {}: {} steps, makespan {:.3f}", result_.replans, solution->plan.steps.size(),
-                  solution->makespan));
+  log(fmt::format("replan {}: {} steps, makespan {:.3f} (bound {:.3f})", result_.replans, solution->plan.steps.size(),
+                  solution->makespan, solution->makespan_bound));
   load_plan(generated->with_kb_names(solution->plan), integrator_->getTime() + 0.01);
   return true;
 }
