@@ -58,16 +58,19 @@ int report_solution(const planner::Solution& s, double time_limit, bool quiet) {
                                s.never_apply.empty() ? "" : " (the actions above never apply)");
       // What was reached, and a limit that would likely do: the agenda's pace over what is left.
       double suggest = 3 * time_limit;
+      // (What was reached is statistics: -q leaves it out; the suggestion stays.)
       const auto& st = s.search;
       if (st.agenda_parts > 0) {
-        std::cerr << fmt::format("restock plan: reached: the goal agenda had planned {} of {} parts ({} states expanded)\n",
-                                 st.agenda_parts_planned, st.agenda_parts, st.expanded);
+        if (!quiet)
+          std::cerr << fmt::format(
+              "restock plan: reached: the goal agenda had planned {} of {} parts ({} states expanded)\n",
+              st.agenda_parts_planned, st.agenda_parts, st.expanded);
         if (st.agenda_parts_planned > 0)
           suggest = std::max(suggest, 1.5 * time_limit * static_cast<double>(st.agenda_parts) /
                                           static_cast<double>(st.agenda_parts_planned));
-      } else {
-        std::cerr << fmt::format("restock plan: reached: {} states expanded, {} evaluated (grounding {:.2f} s)\n",
-                                 st.expanded, st.evaluated, s.grounding.seconds);
+      } else if (!quiet) {
+        std::cerr << fmt::format("restock plan: reached: {} states expanded, {} evaluated\n", st.expanded,
+                                 st.evaluated);
       }
       std::cerr << fmt::format("restock plan: try a larger --time-limit, e.g. --time-limit {:.0f}\n",
                                std::ceil(suggest));
