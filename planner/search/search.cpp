@@ -136,7 +136,14 @@ class Searcher {
         options_(options),
         start_time_(cpu_seconds()),
         heuristic_(task, options.epsilon),
-        symmetry_(options.symmetry ? ObjectSymmetry(task) : ObjectSymmetry()),
+        // The symmetries' set-up may take a quarter of the time: on a task of 90,000 actions it
+        // could take minutes, and no search is better for it then.
+        symmetry_(options.symmetry ? ObjectSymmetry(task,
+                                                    [this] {
+                                                      return g_stop_requested.load(std::memory_order_relaxed) ||
+                                                             elapsed() > 0.25 * options_.time_limit_s;
+                                                    })
+                                   : ObjectSymmetry()),
         frozen_(frozen) {
     if (frozen_) heuristic_.set_release(frozen_->atom_write);
     for (const auto& til : task.tils) {
@@ -157,6 +164,8 @@ class Searcher {
       ++stats_.symmetric_groups;
       stats_.symmetric_objects += g.size();
     }
+    if (symmetry_.gave_up() && options_.progress)
+      options_.progress("interchangeable objects: the set-up took a quarter of the time limit; searching without them");
   }
 
   SearchResult run();

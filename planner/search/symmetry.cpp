@@ -6,6 +6,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <set>
 #include <unordered_map>
 
 #include "planner/formula.h"
@@ -222,8 +223,10 @@ std::optional<std::string> action_text(const GroundAction& act, const AtomMap& a
 
 }  // namespace
 
-ObjectSymmetry::ObjectSymmetry(const GroundTask& task) {
+ObjectSymmetry::ObjectSymmetry(const GroundTask& task, const std::function<bool()>& out_of_time) {
   if (task.object_kinds.empty()) return;
+  bool gave_up = false;
+  auto over = [&] { return gave_up || (out_of_time && (gave_up = out_of_time())); };
   Names names(task);
   // What mentions each object.
   std::unordered_map<std::string, std::vector<std::uint32_t>> atoms_of, fluents_of, actions_of, axioms_of, tils_of;
@@ -276,10 +279,31 @@ ObjectSymmetry::ObjectSymmetry(const GroundTask& task) {
 
   AtomMap identity = [](std::uint32_t id) -> std::optional<std::uint32_t> { return id; };
   std::size_t work_left = 200000;  // actions compared, over all checks
-  const std::optional<std::string> goal_text = canonical(task.goal, identity, identity);
+  // A goal that is a conjunction of literals (a delivery: thousands) is compared by the literals
+  // that mention the two objects; any other goal by its whole canonical text.
+  std::vector<const Formula*> goal_literals;
+  if (task.goal.kind == Formula::Kind::And) {
+    for (const auto& c : task.goal.children) goal_literals.push_back(&c);
+  } else {
+    goal_literals.push_back(&task.goal);
+  }
+  bool literal_goal = true;
+  for (const Formula* l : goal_literals)
+    literal_goal = literal_goal && (l->kind == Formula::Kind::Atom || l->kind == Formula::Kind::NotAtom);
+  std::set<std::pair<std::uint32_t, bool>> goal_set;  // (atom, positive)
+  std::unordered_map<std::string, std::vector<std::uint32_t>> goal_literals_of;
+  if (literal_goal) {
+    for (std::uint32_t k = 0; k < goal_literals.size(); ++k) {
+      goal_set.emplace(goal_literals[k]->atom, goal_literals[k]->kind == Formula::Kind::Atom);
+      mentions(names.atom(goal_literals[k]->atom), [&](const std::string& o) { goal_literals_of[o].push_back(k); });
+    }
+  }
+  const std::optional<std::string> goal_text =
+      literal_goal ? std::optional<std::string>("") : canonical(task.goal, identity, identity);
 
   // Whether swapping x and y maps the task onto itself.
   auto interchangeable = [&](const std::string& x, const std::string& y) {
+    if (over()) return false;
     AtomMap atom = [&](std::uint32_t id) { return names.map_atom(id, x, y); };
     AtomMap fluent = [&](std::uint32_t id) { return names.map_fluent(id, x, y); };
     auto get = [](auto& index, const std::string& o) -> const std::vector<std::uint32_t>& {
@@ -307,8 +331,16 @@ ObjectSymmetry::ObjectSymmetry(const GroundTask& task) {
     }
     // The goal, the axioms and the timed literals that mention x or y, as multisets.
     if (!goal_text) return false;
-    auto goal_image = canonical(task.goal, atom, fluent);
-    if (!goal_image || *goal_image != *goal_text) return false;
+    if (literal_goal) {
+      for (const std::string* o : {&x, &y})
+        for (auto k : get(goal_literals_of, *o)) {
+          auto b = atom(goal_literals[k]->atom);
+          if (!b || !goal_set.count({*b, goal_literals[k]->kind == Formula::Kind::Atom})) return false;
+        }
+    } else {
+      auto goal_image = canonical(task.goal, atom, fluent);
+      if (!goal_image || *goal_image != *goal_text) return false;
+    }
     auto compare_sets = [&](const std::vector<std::uint32_t>& items, auto&& text) {
       std::vector<std::string> before, after;
       for (auto k : items) {
@@ -362,6 +394,7 @@ ObjectSymmetry::ObjectSymmetry(const GroundTask& task) {
   for (const auto& kind : task.object_kinds) {
     std::map<std::string, std::vector<std::string>> by_signature;
     for (const auto& o : kind) {
+      if (over()) break;
       std::vector<std::string> facts;
       auto templ = [&](const std::vector<std::string>& parts) {
         std::vector<std::string> t = parts;
@@ -407,6 +440,12 @@ ObjectSymmetry::ObjectSymmetry(const GroundTask& task) {
         if (group.size() >= 2) add_group(group);
       }
     }
+  }
+  if (gave_up) {
+    // Out of its time: no symmetry rather than a search that starts after its limit.
+    *this = ObjectSymmetry();
+    gave_up_ = true;
+    return;
   }
   if (group_slots_.empty()) return;
 

@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <string>
+#include <functional>
 #include <vector>
 
 #include "planner/task.h"
@@ -21,7 +22,10 @@ namespace restock::planner {
 class ObjectSymmetry {
  public:
   ObjectSymmetry() = default;  // none
-  explicit ObjectSymmetry(const GroundTask& task);
+  /// The groups of `task`; none when `out_of_time` (may be empty) says so during the set-up.
+  explicit ObjectSymmetry(const GroundTask& task, const std::function<bool()>& out_of_time = {});
+  /// The set-up ran out of its time and found nothing.
+  bool gave_up() const { return gave_up_; }
 
   /// Bitset over the objects that are in a group: which ones the partial plan has touched.
   using Touched = std::vector<std::uint64_t>;
@@ -54,6 +58,7 @@ class ObjectSymmetry {
   std::vector<std::string> names_;                        // per slot
   std::vector<std::uint32_t> group_of_;                   // per slot
   std::vector<std::vector<std::uint32_t>> group_slots_;   // per group, in order
+  bool gave_up_ = false;
   std::vector<std::vector<std::uint32_t>> action_slots_;  // per action: slots it mentions, sorted
   std::vector<std::vector<std::uint32_t>> til_slots_;     // per timed literal
   struct Arg {
