@@ -49,10 +49,13 @@ std::optional<Solution> solve(const pddl::Domain& domain, const pddl::Problem& p
   std::clock_t started = std::clock();
   auto task = ground(domain, problem, diag, &s.grounding);
   if (!task) return std::nullopt;
-  // The time limit covers grounding too.
+  // The time limit covers grounding and the validation after the search too: the search stops a
+  // little early (8% of the limit, at most 2 s) so that checking a plan of 40,000 steps (0.6 s)
+  // ends within it.
   SearchOptions search_options = options;
   double grounding_s = static_cast<double>(std::clock() - started) / CLOCKS_PER_SEC;
-  search_options.time_limit_s = std::max(options.time_limit_s - grounding_s, 0.0);
+  const double validation_reserve = std::min(0.08 * options.time_limit_s, 2.0);
+  search_options.time_limit_s = std::max(options.time_limit_s - grounding_s - validation_reserve, 0.0);
   s.atoms = task->atom_names.size();
   s.fluents = task->fluent_names.size();
   s.unreachable_goals = task->unreachable_goals;

@@ -1266,9 +1266,11 @@ SearchResult search(const GroundTask& task, const SearchOptions& options) {
         if (r) {
           // Parts planned alone may route an agent through a place the next part did not need.
           ShortcutStats shortened;
+          // The shortening may take a third of what is left: the plan it would shorten is valid already.
+          const double shortening_deadline =
+              cpu_seconds() + std::max(0.0, options.time_limit_s - (cpu_seconds() - start)) / 3;
           auto out_of_time = [&] {
-            return g_stop_requested.load(std::memory_order_relaxed) ||
-                   cpu_seconds() - start > options.time_limit_s;
+            return g_stop_requested.load(std::memory_order_relaxed) || cpu_seconds() > shortening_deadline;
           };
           if (auto shorter = shortcut_plan(task, result.plan, options.epsilon, out_of_time, &shortened)) {
             if (options.progress) {
