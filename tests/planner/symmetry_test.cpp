@@ -112,6 +112,30 @@ TEST(Symmetry, AnInitialFactTheGoalOrAStaticFactSetsAnObjectApart) {
   EXPECT_TRUE(ObjectSymmetry(u.task).empty());
 }
 
+TEST(Symmetry, ANegatedOrDisjunctiveGoalSetsObjectsApartAsAConjunctionDoes) {
+  auto with_goal = [](const std::string& goal) {
+    return "(define (problem p) (:domain carry) (:objects r1 - robot a1 a2 a3 - item dock shelf - place)\n"
+           "(:init (at crane dock) (empty crane) (at r1 dock) (empty r1) (item-at a1 dock) (item-at a2 dock)"
+           " (item-at a3 dock))\n(:goal " +
+           goal + "))";
+  };
+  // A goal of literals is compared by the literals that mention the two objects; a negated one
+  // keeps its sign (a2 must not be done: apart from a1 and a3).
+  Loaded t = load(with_goal("(and (done a1) (not (done a2)) (done a3))"));
+  EXPECT_EQ(sorted_groups(ObjectSymmetry(t.task)), (Groups{{"a1", "a3"}}));
+  // Any other goal by its whole text: the disjunction treats a1 and a2 alike, a3 apart.
+  Loaded u = load(with_goal("(and (or (done a1) (done a2)) (done a3))"));
+  EXPECT_EQ(sorted_groups(ObjectSymmetry(u.task)), (Groups{{"a1", "a2"}}));
+}
+
+TEST(Symmetry, TheSetUpStopsWhenItsTimeIsUp) {
+  Loaded t = load(problem(2, 3));
+  ObjectSymmetry s(t.task, [] { return true; });
+  EXPECT_TRUE(s.empty());
+  EXPECT_TRUE(s.gave_up());
+  EXPECT_FALSE(ObjectSymmetry(t.task).gave_up());
+}
+
 TEST(Symmetry, ATimedLiteralOnOneObjectSetsItApart) {
   std::string p = problem(1, 3);
   p.insert(p.find(")\n(:goal"), " (at 50 (not (item-at a1 dock)))");
