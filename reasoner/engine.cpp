@@ -18,17 +18,27 @@ using namespace ast;
 
 namespace {
 
+/// What a stratum has read of a relation: ids below `seen`, `log` entries of its removal log.
 struct Watermark {
   std::uint64_t generation = ~0ULL;
   TupleId seen = 0;
+  std::uint32_t log = 0;
 };
 
 struct RelationState {
   std::unique_ptr<Relation> data;     // every tuple: input facts and derived ones
   std::unique_ptr<Relation> base;     // input facts, for relations that also have rules
-  std::vector<std::uint32_t> height;  // per tuple of data, with provenance on (0 = input fact)
-  std::string input_origin;           // where its input facts came from (for explanations)
-  bool stale = false;                 // an input fact was retracted: its stratum recomputes
+  // Per tuple of data, for relations with rules: 0 for an input fact, else one more than the
+  // highest tuple of the same stratum in a derivation of it. Each tuple has a derivation whose
+  // same-stratum tuples are all lower, so heights order the recursion: an update checks a
+  // tuple's remaining support only among lower tuples, and explanations find the shortest.
+  std::vector<std::uint32_t> height;
+  std::string input_origin;       // where its input facts came from (for explanations)
+  std::vector<TupleId> retracted;  // ids in data of input facts retracted since the last evaluate()
+  // The relation as the last evaluate() left it, for the change list: ids below mark_end and
+  // mark_log entries of the removal log.
+  TupleId mark_end = 0;
+  std::uint32_t mark_log = 0;
   Relation& facts() { return base ? *base : *data; }
 };
 
@@ -36,13 +46,15 @@ struct RuleVariants {
   std::uint32_t clause;
   std::vector<Plan> variants;  // one per positive atom (that atom's delta first); or one, if none
   bool constant = false;       // no positive atoms: runs once per recomputation
+  std::vector<char> same_stratum;  // per positive atom: its relation is in the head's stratum
+  Plan check;                      // whether a given head tuple has a derivation by this rule
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> check_slots;  // slot <- head column
 };
 
 struct StratumState {
   std::vector<RuleVariants> rules;
   std::map<std::uint32_t, Watermark> positive_reads;  // relation -> what this stratum has seen
   std::map<std::uint32_t, Watermark> other_reads;     // negated or aggregated relations
-  std::map<std::uint32_t, std::uint64_t> own_generation;
   bool done_once = false;
 };
 
@@ -76,7 +88,8 @@ std::vector<std::vector<Value>> sorted_tuples(const Relation& r, const std::vect
                                               const SymbolTable& symbols) {
   std::vector<std::vector<Value>> rows;
   rows.reserve(r.size());
-  for (TupleId id = 0; id < r.size(); ++id) {
+  for (TupleId id = 0; id < r.id_end(); ++id) {
+    if (!r.alive(id)) continue;
     const Value* t = r.tuple(id);
     rows.emplace_back(t, t + r.arity());
   }
@@ -84,25 +97,31 @@ std::vector<std::vector<Value>> sorted_tuples(const Relation& r, const std::vect
   return rows;
 }
 
+/// The highest height among the tuples a plan matched, over the atoms of the head's stratum.
+std::uint32_t body_height(const Executor& ex, const Plan& plan, const std::vector<char>& same_stratum,
+                          const std::vector<RelationState>& rels) {
+  std::uint32_t h = 0;
+  const auto& m = ex.matched();
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    if (!same_stratum[k] || m[k] == kNoTuple) continue;
+    const auto& heights = rels[plan.atom_relations[k]].height;
+    if (m[k] < heights.size()) h = std::max(h, heights[m[k]]);
+  }
+  return h;
+}
+
+/// Inserts each solution's head tuple (with its height).
 class InsertSink : public Sink {
  public:
-  InsertSink(RelationState& head, const Plan& plan, std::vector<RelationState>& all, bool provenance)
-      : head_(head), plan_(plan), all_(all), provenance_(provenance), buffer_(plan.head.size()) {}
+  InsertSink(RelationState& head, const Plan& plan, const std::vector<char>& same_stratum,
+             std::vector<RelationState>& all)
+      : head_(head), plan_(plan), same_stratum_(same_stratum), all_(all), buffer_(plan.head.size()) {}
   bool emit(Executor& ex) override {
     for (std::size_t i = 0; i < plan_.head.size(); ++i)
       if (!ex.eval(plan_.head[i], buffer_[i])) return true;
     if (head_.data->insert(buffer_.data())) {
       ++inserted;
-      if (provenance_) {
-        std::uint32_t h = 0;
-        const auto& m = ex.matched();
-        for (std::size_t k = 0; k < m.size(); ++k) {
-          const auto& heights = all_[plan_.atom_relations[k]].height;
-          std::uint32_t hk = m[k] < heights.size() ? heights[m[k]] : 0;
-          h = std::max(h, hk);
-        }
-        head_.height.push_back(h + 1);
-      }
+      head_.height.push_back(body_height(ex, plan_, same_stratum_, all_) + 1);
     }
     return true;
   }
@@ -111,9 +130,59 @@ class InsertSink : public Sink {
  private:
   RelationState& head_;
   const Plan& plan_;
+  const std::vector<char>& same_stratum_;
   std::vector<RelationState>& all_;
-  bool provenance_;
   std::vector<Value> buffer_;
+};
+
+/// Collects the ids of the present head tuples that solutions derive (the tuples that lose a
+/// derivation when the solutions run over removed tuples).
+class AffectedSink : public Sink {
+ public:
+  AffectedSink(const Relation& head, const Plan& plan, std::vector<TupleId>& out)
+      : head_(head), plan_(plan), out_(out), buffer_(plan.head.size()) {}
+  bool emit(Executor& ex) override {
+    for (std::size_t i = 0; i < plan_.head.size(); ++i)
+      if (!ex.eval(plan_.head[i], buffer_[i])) return true;
+    TupleId id = head_.find(buffer_.data());
+    if (id != kNoTuple) out_.push_back(id);
+    return true;
+  }
+
+ private:
+  const Relation& head_;
+  const Plan& plan_;
+  std::vector<TupleId>& out_;
+  std::vector<Value> buffer_;
+};
+
+/// Stops at the first solution that derives `target` from tuples of its stratum lower than
+/// `limit`; `height` then receives one more than the highest of them.
+class SupportSink : public Sink {
+ public:
+  SupportSink(const Value* target, const Plan& plan, const std::vector<char>& same_stratum,
+              const std::vector<RelationState>& rels, std::uint32_t limit)
+      : target_(target), plan_(plan), same_stratum_(same_stratum), rels_(rels), limit_(limit) {}
+  bool emit(Executor& ex) override {
+    for (std::size_t i = 0; i < plan_.head.size(); ++i) {
+      Value v;
+      if (!ex.eval(plan_.head[i], v) || v != target_[i]) return true;
+    }
+    std::uint32_t h = body_height(ex, plan_, same_stratum_, rels_);
+    if (h >= limit_) return true;
+    found = true;
+    height = h + 1;
+    return false;
+  }
+  bool found = false;
+  std::uint32_t height = 0;
+
+ private:
+  const Value* target_;
+  const Plan& plan_;
+  const std::vector<char>& same_stratum_;
+  const std::vector<RelationState>& rels_;
+  std::uint32_t limit_;
 };
 
 class CollectSink : public Sink {
@@ -167,15 +236,25 @@ struct Engine::Impl {
   void insert_fact(std::uint32_t r, const Value* t) {
     RelationState& s = rels[r];
     if (s.base) s.base->insert(t);
-    if (s.data->insert(t) && provenance) s.height.push_back(0);
+    if (s.data->insert(t) && s.base) s.height.push_back(0);
   }
 
   bool prepare();
   bool read_inputs();
   bool read_fact_file(std::uint32_t r, const IoDirective& d);
   void compile();
-  void evaluate_stratum(std::size_t index);
   bool evaluate();
+  // Evaluation of one stratum (incremental.cpp's part of the engine, below).
+  void evaluate_stratum(std::size_t index);
+  bool is_own(const Stratum& s, std::uint32_t r) const;
+  void run_constant_rules(StratumState& st);
+  void run_semi_naive(StratumState& st);
+  void remove_unsupported(std::size_t index);
+  void recompute_stratum(std::size_t index);
+  bool supported(std::size_t stratum, std::uint32_t r, const Value* t, std::uint32_t limit, std::uint32_t* height);
+  void record_changes();
+  void compact_relations();
+  void set_marks();
   std::optional<std::vector<Value>> ground_atom(const std::string& text, std::uint32_t& rel, bool allow_vars,
                                                 Atom* parsed);
   bool fields_to_tuple(const std::string& relation, const std::vector<std::string>& fields, std::uint32_t& rel,
@@ -244,6 +323,7 @@ bool Engine::Impl::prepare() {
   }
   bool inputs_ok = read_inputs();
   compile();
+  set_marks();  // the input facts read are no change: the first change list has what they derive
   prepared = true;
   loads_at_prepare = loads;
   clauses_prepared = program.clauses.size();
@@ -360,6 +440,10 @@ void Engine::Impl::compile() {
         for (std::size_t k = 0; k < atoms; ++k)
           rv.variants.push_back(compiler->compile_rule(clause, static_cast<int>(k)));
       }
+      for (std::uint32_t r : rv.variants.front().atom_relations) rv.same_stratum.push_back(is_own(s, r) ? 1 : 0);
+      // The support check looks at the head's stratum last: other strata are complete, and
+      // usually smaller (edges rather than paths).
+      rv.check = compiler->compile_check(clause, s.relations, rv.check_slots);
       st.rules.push_back(std::move(rv));
       literal_relations(clause.body, analysis, positive, other, false);
       for (const auto& e : clause.head.args) expr_relations(e, analysis, positive, other);
@@ -369,55 +453,41 @@ void Engine::Impl::compile() {
   }
 }
 
-void Engine::Impl::evaluate_stratum(std::size_t index) {
-  const Stratum& s = analysis.strata[index];
-  StratumState& st = strata[index];
-  bool recompute = !st.done_once;
-  bool any_news = false;
-  for (auto& [r, w] : st.other_reads) {
-    const Relation& rel = *rels[r].data;
-    if (rel.generation() != w.generation || rel.size() != w.seen) recompute = true;
-  }
-  for (auto& [r, w] : st.positive_reads) {
-    const Relation& rel = *rels[r].data;
-    bool own = std::find(s.relations.begin(), s.relations.end(), r) != s.relations.end();
-    if (!own && rel.generation() != w.generation) recompute = true;
-    if (rel.size() != w.seen) any_news = true;
-  }
-  for (std::uint32_t r : s.relations) {
-    if (st.own_generation.count(r) && st.own_generation[r] != rels[r].data->generation()) recompute = true;
-    if (rels[r].stale) recompute = true;
-  }
-  if (!recompute && !any_news) return;
-  ++stats.strata_evaluated;
+// ---------------------------------------------------------------------------------------------
+// Evaluation, from scratch and incremental
+//
+// Each stratum remembers, per relation it reads, the ids and removal-log entries it has seen.
+// Evaluating it then does only what changed since:
+// - insertions (ids past what it saw) continue semi-naive evaluation;
+// - removals from the relations it reads positively, and input facts retracted from its own
+//   relations, remove what lost its support (below), then continue as for insertions;
+// - any change of a relation it reads under negation or in an aggregate recomputes the stratum
+//   aside and applies only the difference, so the strata above see removals and insertions.
+// Nothing is diffed or copied to report changes: the change list is read off the removal logs
+// and the ids added since the last evaluate().
 
-  if (recompute) {
-    ++stats.strata_recomputed;
-    for (std::uint32_t r : s.relations) {
-      RelationState& rs = rels[r];
-      rs.stale = false;
-      rs.data->clear();
-      rs.height.clear();
-      Relation& b = *rs.base;
-      for (TupleId id = 0; id < b.size(); ++id)
-        if (rs.data->insert(b.tuple(id)) && provenance) rs.height.push_back(0);
-    }
-    for (auto& [r, w] : st.positive_reads) w = {rels[r].data->generation(), 0};
-    std::vector<Range> none;
-    for (auto& rv : st.rules) {
-      if (!rv.constant) continue;
-      const Plan& p = rv.variants.front();
-      InsertSink sink(rels[p.head_relation], p, rels, provenance);
-      executor->run(p, none, sink);
-    }
-  }
+bool Engine::Impl::is_own(const Stratum& s, std::uint32_t r) const {
+  return std::find(s.relations.begin(), s.relations.end(), r) != s.relations.end();
+}
 
+void Engine::Impl::run_constant_rules(StratumState& st) {
+  std::vector<Range> none;
+  for (auto& rv : st.rules) {
+    if (!rv.constant) continue;
+    const Plan& p = rv.variants.front();
+    InsertSink sink(rels[p.head_relation], p, rv.same_stratum, rels);
+    executor->run(p, none, sink);
+  }
+}
+
+void Engine::Impl::run_semi_naive(StratumState& st) {
   std::vector<Range> ranges;
+  std::map<std::uint32_t, Range> window;
   while (true) {
-    std::map<std::uint32_t, Range> window;
+    window.clear();
     bool news = false;
     for (auto& [r, w] : st.positive_reads) {
-      Range range{w.seen, rels[r].data->size()};
+      Range range{w.seen, rels[r].data->id_end()};
       if (range.lo < range.hi) news = true;
       window[r] = range;
     }
@@ -442,16 +512,265 @@ void Engine::Impl::evaluate_stratum(std::size_t index) {
           if (ranges[k].lo >= ranges[k].hi) empty = true;
         }
         if (empty) continue;
-        InsertSink sink(rels[p.head_relation], p, rels, provenance);
+        InsertSink sink(rels[p.head_relation], p, rv.same_stratum, rels);
         executor->run(p, ranges, sink);
       }
     }
     for (auto& [r, w] : st.positive_reads) w.seen = window[r].hi;
   }
-  for (auto& [r, w] : st.positive_reads) w.generation = rels[r].data->generation();
-  for (auto& [r, w] : st.other_reads) w = {rels[r].data->generation(), rels[r].data->size()};
-  for (std::uint32_t r : s.relations) st.own_generation[r] = rels[r].data->generation();
+}
+
+bool Engine::Impl::supported(std::size_t stratum, std::uint32_t r, const Value* t, std::uint32_t limit,
+                             std::uint32_t* height) {
+  for (auto& rv : strata[stratum].rules) {
+    const Plan& p = rv.check;
+    if (p.head_relation != r) continue;
+    std::vector<Value>& slots = executor->slots();
+    if (slots.size() < p.slot_count) slots.resize(p.slot_count);
+    for (auto [slot, column] : rv.check_slots) slots[slot] = t[column];
+    std::vector<Range> ranges;
+    for (auto a : p.atom_relations) ranges.push_back({0, rels[a].data->id_end()});
+    SupportSink sink(t, p, rv.same_stratum, rels, limit);
+    executor->run(p, ranges, sink);
+    if (sink.found) {
+      if (height) *height = sink.height;
+      return true;
+    }
+  }
+  return false;
+}
+
+// Removal in the manner of delete-rederive, guided by heights. A tuple is affected when one of its
+// derivations used a removed tuple (found by running each rule with that atom over the removed
+// tuples, the other atoms over the relations as they were). An affected tuple stays if it is
+// still an input fact or still has a derivation from present tuples of its stratum lower than
+// itself; otherwise it is removed, and affects others in turn. Heights make this sound under
+// recursion: a tuple cannot keep itself through a cycle. Removed tuples that still have some
+// derivation are then inserted again (with new heights), and semi-naive evaluation continues from
+// them.
+void Engine::Impl::remove_unsupported(std::size_t index) {
+  const Stratum& s = analysis.strata[index];
+  StratumState& st = strata[index];
+  std::map<std::uint32_t, std::uint32_t> from;  // per relation read: the log position it was seen at
+  std::map<std::uint32_t, std::vector<TupleId>> removed, affected;
+  for (auto& [r, w] : st.positive_reads) {
+    const Relation& rel = *rels[r].data;
+    if (is_own(s, r)) {
+      from[r] = rel.log_size();
+      continue;
+    }
+    from[r] = w.log;
+    const auto& log = rel.removal_log();
+    for (std::uint32_t i = w.log; i < log.size(); ++i)
+      if (log[i] < w.seen) removed[r].push_back(log[i]);  // younger ones it never saw
+  }
+  for (std::uint32_t r : s.relations) {
+    if (!from.count(r)) from[r] = rels[r].data->log_size();
+    for (TupleId id : rels[r].retracted) affected[r].push_back(id);
+  }
+  std::vector<Range> ranges;
+  std::vector<Value> t;
+  while (true) {
+    for (auto& rv : st.rules) {
+      if (rv.constant) continue;
+      for (const Plan& p : rv.variants) {
+        std::uint32_t dr = p.atom_relations[p.delta_atom];
+        auto it = removed.find(dr);
+        if (it == removed.end() || it->second.empty()) continue;
+        ranges.clear();
+        for (std::size_t k = 0; k < p.atom_relations.size(); ++k) {
+          std::uint32_t a = p.atom_relations[k];
+          Range range{0, rels[a].data->id_end(), from[a]};
+          if (static_cast<int>(k) == p.delta_atom) range.ids = &it->second;
+          ranges.push_back(range);
+        }
+        AffectedSink sink(*rels[p.head_relation].data, p, affected[p.head_relation]);
+        executor->run(p, ranges, sink);
+      }
+    }
+    removed.clear();
+    bool any = false;
+    for (auto& [r, ids] : affected) {
+      RelationState& rs = rels[r];
+      std::sort(ids.begin(), ids.end());
+      ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+      for (TupleId id : ids) {
+        if (!rs.data->alive(id)) continue;
+        const Value* v = rs.data->tuple(id);
+        if (rs.base->contains(v)) continue;
+        if (supported(index, r, v, rs.height[id], nullptr)) continue;
+        rs.data->remove(id);
+        removed[r].push_back(id);
+        any = true;
+      }
+    }
+    affected.clear();
+    if (!any) break;
+  }
+  // Rederive: what was removed but still has a derivation comes back.
+  for (std::uint32_t r : s.relations) {
+    RelationState& rs = rels[r];
+    const auto& log = rs.data->removal_log();
+    for (std::uint32_t i = from[r]; i < log.size(); ++i) {
+      const Value* v = rs.data->tuple(log[i]);
+      t.assign(v, v + rs.data->arity());
+      std::uint32_t h = 0;
+      if (rs.data->contains(t.data()) || !supported(index, r, t.data(), kLive, &h)) continue;
+      rs.data->insert(t.data());
+      rs.height.push_back(h);
+    }
+  }
+}
+
+// Recomputes the stratum's relations aside and applies the difference: tuples that stay keep
+// their ids (the heights of the new computation), the others are removed or appended.
+void Engine::Impl::recompute_stratum(std::size_t index) {
+  const Stratum& s = analysis.strata[index];
+  StratumState& st = strata[index];
+  std::vector<std::unique_ptr<Relation>> old;
+  std::vector<std::vector<std::uint32_t>> old_heights;
+  for (std::uint32_t r : s.relations) {
+    RelationState& rs = rels[r];
+    old.push_back(rs.data->empty_like());
+    rs.data->swap_contents(*old.back());
+    old_heights.emplace_back();
+    old_heights.back().swap(rs.height);
+    const Relation& b = *rs.base;
+    for (TupleId id = 0; id < b.id_end(); ++id)
+      if (b.alive(id) && rs.data->insert(b.tuple(id))) rs.height.push_back(0);
+  }
+  for (auto& [r, w] : st.positive_reads) w.seen = 0;
+  run_constant_rules(st);
+  run_semi_naive(st);
+  for (std::size_t i = 0; i < s.relations.size(); ++i) {
+    RelationState& rs = rels[s.relations[i]];
+    Relation& fresh = *old[i];
+    rs.data->swap_contents(fresh);  // data: the old tuples again; fresh: the new ones
+    std::vector<std::uint32_t> fresh_heights;
+    fresh_heights.swap(rs.height);
+    rs.height.swap(old_heights[i]);
+    Relation& data = *rs.data;
+    for (TupleId id = 0; id < data.id_end(); ++id)
+      if (data.alive(id) && !fresh.contains(data.tuple(id))) data.remove(id);
+    for (TupleId id = 0; id < fresh.id_end(); ++id) {
+      if (!fresh.alive(id)) continue;
+      TupleId at;
+      if (data.insert(fresh.tuple(id), &at))
+        rs.height.push_back(fresh_heights[id]);
+      else
+        rs.height[at] = fresh_heights[id];
+    }
+  }
+}
+
+void Engine::Impl::evaluate_stratum(std::size_t index) {
+  const Stratum& s = analysis.strata[index];
+  StratumState& st = strata[index];
+  bool recompute = false, news = false, removals = false;
+  for (auto& [r, w] : st.other_reads) {
+    const Relation& rel = *rels[r].data;
+    if (rel.generation() != w.generation || rel.id_end() != w.seen || rel.log_size() != w.log) recompute = true;
+  }
+  for (auto& [r, w] : st.positive_reads) {
+    const Relation& rel = *rels[r].data;
+    bool own = is_own(s, r);
+    if (!own && rel.generation() != w.generation) recompute = true;
+    if (rel.id_end() != w.seen) news = true;
+    if (!own && rel.log_size() != w.log) removals = true;
+  }
+  for (std::uint32_t r : s.relations)
+    if (!rels[r].retracted.empty()) removals = true;
+  if (st.done_once && !recompute && !news && !removals) return;
+  ++stats.strata_evaluated;
+
+  if (!st.done_once) {
+    // The first time: the relations hold their input facts only (less those retracted).
+    ++stats.strata_recomputed;
+    for (std::uint32_t r : s.relations) {
+      RelationState& rs = rels[r];
+      for (TupleId id : rs.retracted)
+        if (rs.data->alive(id) && !rs.base->contains(rs.data->tuple(id))) rs.data->remove(id);
+    }
+    for (auto& [r, w] : st.positive_reads) w = {rels[r].data->generation(), 0, 0};
+    run_constant_rules(st);
+    run_semi_naive(st);
+  } else if (recompute) {
+    ++stats.strata_recomputed;
+    recompute_stratum(index);
+  } else {
+    if (removals) remove_unsupported(index);
+    run_semi_naive(st);
+  }
+  auto seen_all = [&](std::map<std::uint32_t, Watermark>& reads) {
+    for (auto& [r, w] : reads) {
+      const Relation& rel = *rels[r].data;
+      w = {rel.generation(), rel.id_end(), rel.log_size()};
+    }
+  };
+  seen_all(st.positive_reads);
+  seen_all(st.other_reads);
+  for (std::uint32_t r : s.relations) rels[r].retracted.clear();
   st.done_once = true;
+}
+
+void Engine::Impl::record_changes() {
+  changes = {};
+  for (std::uint32_t r = 0; r < rels.size(); ++r) {
+    const RelationState& rs = rels[r];
+    const Relation& d = *rs.data;
+    Changes::Entry e;
+    e.relation = schema(r).name;
+    // Removed: present at the mark (an id below it, removed since) and not present now.
+    const auto& log = d.removal_log();
+    for (std::uint32_t i = rs.mark_log; i < log.size(); ++i) {
+      if (log[i] >= rs.mark_end) continue;
+      const Value* t = d.tuple(log[i]);
+      if (!d.contains(t)) e.removed.emplace_back(t, t + d.arity());
+    }
+    // Added: present now with an id past the mark, and not present at the mark.
+    for (TupleId id = rs.mark_end; id < d.id_end(); ++id) {
+      if (!d.alive(id)) continue;
+      const Value* t = d.tuple(id);
+      if (d.find_visible(t, rs.mark_log, rs.mark_end) == kNoTuple) e.added.emplace_back(t, t + d.arity());
+    }
+    if (e.added.empty() && e.removed.empty()) continue;
+    TupleLess less{schema(r).types, symbols};
+    std::sort(e.added.begin(), e.added.end(), less);
+    std::sort(e.removed.begin(), e.removed.end(), less);
+    changes.relations.push_back(std::move(e));
+  }
+}
+
+// Tombstones cost memory and time in index chains: once they outnumber the tuples, drop them.
+// Called when every stratum has read everything, so the watermarks move to the new ids.
+void Engine::Impl::compact_relations() {
+  constexpr TupleId kMinRemoved = 4096;
+  for (std::uint32_t r = 0; r < rels.size(); ++r) {
+    RelationState& rs = rels[r];
+    if (rs.base && rs.base->removed_count() >= kMinRemoved && rs.base->removed_count() > rs.base->size())
+      rs.base->compact();
+    Relation& d = *rs.data;
+    if (d.removed_count() < kMinRemoved || d.removed_count() <= d.size()) continue;
+    std::vector<TupleId> kept;
+    d.compact(&kept);
+    if (!rs.height.empty()) {
+      std::vector<std::uint32_t> heights(kept.size());
+      for (std::size_t i = 0; i < kept.size(); ++i) heights[i] = rs.height[kept[i]];
+      rs.height.swap(heights);
+    }
+    for (auto& st : strata)
+      for (auto* reads : {&st.positive_reads, &st.other_reads}) {
+        auto it = reads->find(r);
+        if (it != reads->end()) it->second = {d.generation(), d.id_end(), d.log_size()};
+      }
+  }
+}
+
+void Engine::Impl::set_marks() {
+  for (auto& rs : rels) {
+    rs.mark_end = rs.data->id_end();
+    rs.mark_log = rs.data->log_size();
+  }
 }
 
 bool Engine::Impl::evaluate() {
@@ -460,26 +779,15 @@ bool Engine::Impl::evaluate() {
   }
   auto t0 = std::chrono::steady_clock::now();
   stats.strata_evaluated = stats.strata_recomputed = stats.iterations = 0;
-  std::vector<std::vector<std::vector<Value>>> before;
-  if (track_changes)
-    for (std::uint32_t r = 0; r < rels.size(); ++r)
-      before.push_back(sorted_tuples(*rels[r].data, schema(r).types, symbols));
   for (std::size_t i = 0; i < strata.size(); ++i) evaluate_stratum(i);
-  changes = {};
-  if (track_changes) {
-    for (std::uint32_t r = 0; r < rels.size(); ++r) {
-      if (!schema(r).has_rules) continue;
-      auto after = sorted_tuples(*rels[r].data, schema(r).types, symbols);
-      Changes::Entry e;
-      e.relation = schema(r).name;
-      TupleLess less{schema(r).types, symbols};
-      std::set_difference(after.begin(), after.end(), before[r].begin(), before[r].end(), std::back_inserter(e.added),
-                          less);
-      std::set_difference(before[r].begin(), before[r].end(), after.begin(), after.end(), std::back_inserter(e.removed),
-                          less);
-      if (!e.added.empty() || !e.removed.empty()) changes.relations.push_back(std::move(e));
-    }
-  }
+  // Input facts of relations no rule reads (no stratum retracts those).
+  for (auto& rs : rels) rs.retracted.clear();
+  if (track_changes)
+    record_changes();
+  else
+    changes = {};
+  compact_relations();
+  set_marks();
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return true;
 }
@@ -561,13 +869,12 @@ bool Engine::Impl::retract(std::uint32_t rel, const std::vector<Value>& t, const
       diag.error({}, "'" + what + "' is not a fact");
     return false;
   }
-  auto differs = [&](const Value* x) { return !std::equal(t.begin(), t.end(), x); };
   if (s.base) {
-    s.base->filter(differs);
-    s.stale = true;  // derived tuples stay visible until evaluate() recomputes the stratum
+    // Derived tuples stay visible until evaluate() finds which lost their support.
+    s.base->remove(s.base->find(t.data()));
+    s.retracted.push_back(s.data->find(t.data()));
   } else {
-    if (provenance) s.height.assign(s.data->size() - 1, 0);
-    s.data->filter(differs);
+    s.data->remove(s.data->find(t.data()));
   }
   return true;
 }
@@ -587,20 +894,17 @@ struct Witness {
 class ExplainSink : public Sink {
  public:
   ExplainSink(const Plan& plan, const std::vector<Value>& target, std::uint32_t height,
-              const std::vector<RelationState>& rels, bool provenance)
-      : plan_(plan), target_(target), height_(height), rels_(rels), provenance_(provenance) {}
+              const std::vector<RelationState>& rels, const std::vector<char>& same_stratum)
+      : plan_(plan), target_(target), height_(height), rels_(rels), same_stratum_(same_stratum) {}
   bool emit(Executor& ex) override {
     for (std::size_t i = 0; i < plan_.head.size(); ++i) {
       Value v;
       if (!ex.eval(plan_.head[i], v) || v != target_[i]) return true;
     }
-    std::uint32_t h = 0;
+    // Only derivations from lower tuples of the stratum: the explanation cannot go round a cycle.
+    std::uint32_t h = body_height(ex, plan_, same_stratum_, rels_);
     const auto& m = ex.matched();
-    for (std::size_t k = 0; k < m.size(); ++k) {
-      const auto& heights = rels_[plan_.atom_relations[k]].height;
-      h = std::max(h, m[k] < heights.size() ? heights[m[k]] : 0u);
-    }
-    if (provenance_ && h >= height_) return true;
+    if (h >= height_) return true;
     if (!best.found || h < best.max_height) {
       best.found = true;
       best.max_height = h;
@@ -617,7 +921,7 @@ class ExplainSink : public Sink {
   const std::vector<Value>& target_;
   std::uint32_t height_;
   const std::vector<RelationState>& rels_;
-  bool provenance_;
+  const std::vector<char>& same_stratum_;
   std::size_t seen = 0;
 };
 
@@ -691,8 +995,10 @@ void Engine::Impl::explain_node(std::uint32_t rel, TupleId id, const std::string
     if (slots.size() < p.slot_count) slots.resize(p.slot_count);
     for (const auto& v : prebound) slots[p.variables.at(v)] = given[v];
     std::vector<Range> ranges;
-    for (auto r : p.atom_relations) ranges.push_back({0, rels[r].data->size()});
-    ExplainSink sink(p, t, height, rels, provenance);
+    for (auto r : p.atom_relations) ranges.push_back({0, rels[r].data->id_end()});
+    std::vector<char> same_stratum;
+    for (auto r : p.atom_relations) same_stratum.push_back(analysis.stratum_of[r] == si ? 1 : 0);
+    ExplainSink sink(p, t, height, rels, same_stratum);
     executor->run(p, ranges, sink);
     if (sink.best.found && (!best.found || sink.best.max_height < best.max_height)) {
       best = sink.best;
@@ -785,21 +1091,8 @@ bool Engine::load_string(const std::string& text, const std::string& name) {
 void Engine::set_fact_dir(const std::string& dir) { impl_->fact_dir = dir; }
 void Engine::set_output_dir(const std::string& dir) { impl_->output_dir = dir; }
 
-void Engine::set_provenance(bool on) {
-  if (on == impl_->provenance) return;
-  impl_->provenance = on;
-  // Heights must be recorded from the start: evaluate everything again.
-  for (std::uint32_t r = 0; r < impl_->rels.size(); ++r) {
-    RelationState& s = impl_->rels[r];
-    if (s.base) {
-      s.data->clear();
-      s.height.clear();
-    } else {
-      s.height.assign(on ? s.data->size() : 0, 0);
-    }
-  }
-  for (auto& st : impl_->strata) st.done_once = false;
-}
+// Heights are always recorded (incremental updates need them too): nothing to evaluate again.
+void Engine::set_provenance(bool on) { impl_->provenance = on; }
 
 void Engine::set_warnings(bool on) { impl_->diag.set_warnings_enabled(on); }
 
@@ -939,7 +1232,7 @@ std::optional<QueryResult> Engine::query(const std::string& text) {
     result.types.push_back(t);
   }
   std::vector<Range> ranges;
-  for (auto r : p.atom_relations) ranges.push_back({0, m.rels[r].data->size()});
+  for (auto r : p.atom_relations) ranges.push_back({0, m.rels[r].data->id_end()});
   CollectSink sink(slots);
   m.executor->run(p, ranges, sink);
   result.rows.assign(sink.rows.begin(), sink.rows.end());

@@ -313,7 +313,10 @@ void PlanCompiler::schedule(const std::vector<Literal>& body, Scope& scope, std:
       for (const auto& e : a.args)
         if (e.kind == Expr::Kind::Variable && !scope.bound.count(e.text)) ++free_columns;
       if (free_columns == 0) score += 1000;
-      if (number_atoms && atom_pos[i] == delta_atom) score += 100000;
+      score *= 2;
+      if (!later_ || std::find(later_->begin(), later_->end(), analysis_.relation_index.at(a.relation)) == later_->end())
+        ++score;
+      if (number_atoms && atom_pos[i] == delta_atom) score += 1000000;
       if (score > best_score) {
         best = static_cast<int>(i);
         best_score = score;
@@ -373,6 +376,23 @@ Plan PlanCompiler::compile_body(const std::vector<Literal>& body, const std::vec
     for (const auto& e : head->args) plan.head.push_back(compile_expr(e, scope, plan.steps, plan));
   }
   plan.variables = scope.slots;
+  return plan;
+}
+
+Plan PlanCompiler::compile_check(const Clause& clause, const std::vector<std::uint32_t>& later,
+                                 std::vector<std::pair<std::uint32_t, std::uint32_t>>& prebound) {
+  std::vector<std::string> names;
+  prebound.clear();
+  for (std::uint32_t i = 0; i < clause.head.args.size(); ++i) {
+    const Expr& e = clause.head.args[i];
+    if (e.kind != Expr::Kind::Variable || std::find(names.begin(), names.end(), e.text) != names.end()) continue;
+    prebound.emplace_back(static_cast<std::uint32_t>(names.size()), i);
+    names.push_back(e.text);
+  }
+  later_ = &later;
+  Plan plan = compile_body(clause.body, names, &clause.head);
+  later_ = nullptr;
+  plan.clause = clause.id;
   return plan;
 }
 
@@ -459,13 +479,17 @@ bool Executor::run_steps(const std::vector<Step>& steps, std::size_t i, Sink& si
   switch (s.kind) {
     case Step::Kind::Scan: {
       const Relation& r = *relations_[s.relation];
-      TupleId lo = 0, hi = r.size();
+      TupleId lo = 0, hi = r.id_end();
+      std::uint32_t from = kLive;
       if (s.atom >= 0) {
-        lo = (*ranges_)[s.atom].lo;
-        hi = std::min(hi, (*ranges_)[s.atom].hi);
+        const Range& range = (*ranges_)[s.atom];
+        if (range.ids) return run_listed(steps, i, range, sink);
+        lo = range.lo;
+        hi = std::min(hi, range.hi);
+        from = range.visible_from;
       }
       for (TupleId id = lo; id < hi; ++id) {
-        if (!apply_actions(s, r.tuple(id))) continue;
+        if (!r.visible(id, from) || !apply_actions(s, r.tuple(id))) continue;
         if (s.atom >= 0) matched_[s.atom] = id;
         if (!run_steps(steps, i + 1, sink)) return false;
         if (s.first_only) break;
@@ -476,14 +500,17 @@ bool Executor::run_steps(const std::vector<Step>& steps, std::size_t i, Sink& si
       const Relation& r = *relations_[s.relation];
       KeyBuffer buffer(s.key.size());
       Value* k = buffer.data();
+      if (s.atom >= 0 && (*ranges_)[s.atom].ids) return run_listed(steps, i, (*ranges_)[s.atom], sink);
       if (!eval_key(s, k)) return true;
-      TupleId lo = 0, hi = r.size();
+      TupleId lo = 0, hi = r.id_end();
+      std::uint32_t from = kLive;
       if (s.atom >= 0) {
         lo = (*ranges_)[s.atom].lo;
         hi = std::min(hi, (*ranges_)[s.atom].hi);
+        from = (*ranges_)[s.atom].visible_from;
       }
       for (TupleId id = r.lookup(s.index, k); id != kNoTuple && id >= lo; id = r.next_in_chain(s.index, id)) {
-        if (id >= hi) continue;
+        if (id >= hi || !r.visible(id, from)) continue;
         if (!apply_actions(s, r.tuple(id))) continue;
         if (s.atom >= 0) matched_[s.atom] = id;
         if (!run_steps(steps, i + 1, sink)) return false;
@@ -495,8 +522,9 @@ bool Executor::run_steps(const std::vector<Step>& steps, std::size_t i, Sink& si
       const Relation& r = *relations_[s.relation];
       KeyBuffer buffer(s.key.size());
       Value* k = buffer.data();
+      if (s.atom >= 0 && (*ranges_)[s.atom].ids) return run_listed(steps, i, (*ranges_)[s.atom], sink);
       if (!eval_key(s, k)) return true;
-      TupleId id = r.find(k);
+      TupleId id = s.atom >= 0 ? r.find_visible(k, (*ranges_)[s.atom].visible_from) : r.find(k);
       if (id == kNoTuple) return true;
       if (s.atom >= 0 && (id < (*ranges_)[s.atom].lo || id >= (*ranges_)[s.atom].hi)) return true;
       if (s.atom >= 0) matched_[s.atom] = id;
@@ -513,7 +541,7 @@ bool Executor::run_steps(const std::vector<Step>& steps, std::size_t i, Sink& si
       else if (s.key.empty())
         present = !r.empty();
       else
-        present = r.lookup(s.index, k) != kNoTuple;
+        present = r.any_with_key(s.index, k);
       if (present) return true;
       return run_steps(steps, i + 1, sink);
     }
@@ -553,6 +581,25 @@ bool Executor::run_steps(const std::vector<Step>& steps, std::size_t i, Sink& si
       return run_steps(steps, i + 1, sink);
     }
     case Step::Kind::Fail: return true;
+  }
+  return true;
+}
+
+bool Executor::run_listed(const std::vector<Step>& steps, std::size_t i, const Range& range, Sink& sink) {
+  const Step& s = steps[i];
+  const Relation& r = *relations_[s.relation];
+  KeyBuffer buffer(s.key.size());
+  Value* k = buffer.data();
+  if (!eval_key(s, k)) return true;
+  for (TupleId id : *range.ids) {
+    if (id < range.lo || id >= range.hi || !r.visible(id, range.visible_from)) continue;
+    const Value* t = r.tuple(id);
+    bool match = true;
+    for (std::size_t j = 0; j < s.key_columns.size() && match; ++j) match = t[s.key_columns[j]] == k[j];
+    if (!match || !apply_actions(s, t)) continue;
+    matched_[s.atom] = id;
+    if (!run_steps(steps, i + 1, sink)) return false;
+    if (s.first_only) break;
   }
   return true;
 }

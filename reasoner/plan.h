@@ -92,6 +92,12 @@ class PlanCompiler {
   /// 0..n-1). With `head`, its arguments are compiled into Plan::head too.
   Plan compile_body(const std::vector<ast::Literal>& body, const std::vector<std::string>& prebound,
                     const ast::Atom* head = nullptr);
+  /// A plan that checks whether a tuple of the clause's head relation has a derivation: the head's
+  /// variables are prebound (slots 0..n-1, in the order of `prebound`, which receives for each the
+  /// head column it takes its value from). Among equally bound atoms, atoms of relations in
+  /// `later` are placed after the others.
+  Plan compile_check(const ast::Clause& clause, const std::vector<std::uint32_t>& later,
+                     std::vector<std::pair<std::uint32_t, std::uint32_t>>& prebound);
 
  private:
   struct Scope;
@@ -112,10 +118,16 @@ class PlanCompiler {
   std::vector<Relation*> relations_;
   SymbolTable& symbols_;
   bool existence_checks_ = false;  // compile_rule: atoms binding nothing stop at their first match
+  const std::vector<std::uint32_t>* later_ = nullptr;  // compile_check: relations placed last on ties
 };
 
+/// The tuples a positive atom may match: ids in [lo, hi) (or, with `ids`, the ids listed), each
+/// only if Relation::visible(id, visible_from): kLive reads the current state, a removal-log
+/// position reads the relation as it was then.
 struct Range {
   TupleId lo = 0, hi = 0;
+  std::uint32_t visible_from = kLive;
+  const std::vector<TupleId>* ids = nullptr;
 };
 
 class Executor;
@@ -147,6 +159,8 @@ class Executor {
  private:
   bool run_steps(const std::vector<Step>& steps, std::size_t i, Sink& sink);
   bool apply_actions(const Step& s, const Value* t);
+  /// A Scan, Lookup or Probe over an explicit list of ids: each must match the step's key.
+  bool run_listed(const std::vector<Step>& steps, std::size_t i, const Range& range, Sink& sink);
   /// Evaluates a step's key columns into `key`; false when one is undefined.
   bool eval_key(const Step& s, Value* key);
   bool call(const CExpr& e, Value& out);

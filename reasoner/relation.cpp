@@ -47,21 +47,34 @@ bool Relation::same_tuple(const Value* a, const Value* b) const {
   return true;
 }
 
-TupleId Relation::find(const Value* values) const {
+TupleId Relation::find(const Value* values) const { return find_visible(values, kLive); }
+
+TupleId Relation::find_visible(const Value* values, std::uint32_t from, TupleId id_limit) const {
   if (set_.empty()) return kNoTuple;
   std::size_t mask = set_.size() - 1;
   std::size_t pos = hash_tuple(values) & mask;
   while (true) {
     TupleId id = set_[pos];
     if (id == kNoTuple) return kNoTuple;
-    if (same_tuple(tuple(id), values)) return id;
+    // Removed copies stay in the set (they can still be found as of an older log position), so
+    // one tuple may occur several times: at most one of them present.
+    if (id < id_limit && visible(id, from) && same_tuple(tuple(id), values)) return id;
     pos = (pos + 1) & mask;
   }
+}
+
+void Relation::remove(TupleId id) {
+  if (death_.empty()) death_.assign(chunks_.size() << kChunkBits, kLive);
+  death_[id] = static_cast<std::uint32_t>(removed_.size());
+  removed_.push_back(id);
+  --live_;
 }
 
 Value* Relation::append(const Value* values) {
   if ((size_ >> kChunkBits) >= chunks_.size())
     chunks_.emplace_back(new Value[static_cast<std::size_t>(width_) << kChunkBits]);
+  if (!death_.empty() && death_.size() < (chunks_.size() << kChunkBits))
+    death_.resize(chunks_.size() << kChunkBits, kLive);
   Value* slot = chunks_[size_ >> kChunkBits].get() + static_cast<std::size_t>(size_ & kChunkMask) * width_;
   for (std::uint32_t i = 0; i < arity_; ++i) slot[i] = values[i];
   if (arity_ == 0) slot[0] = 0;
@@ -88,7 +101,7 @@ bool Relation::insert(const Value* values, TupleId* id_out) {
   while (true) {
     TupleId id = set_[pos];
     if (id == kNoTuple) break;
-    if (same_tuple(tuple(id), values)) {
+    if (alive(id) && same_tuple(tuple(id), values)) {
       if (id_out) *id_out = id;
       return false;
     }
@@ -98,6 +111,7 @@ bool Relation::insert(const Value* values, TupleId* id_out) {
   append(values);
   set_[pos] = id;
   ++size_;
+  ++live_;
   for (auto& ix : indexes_) add_to_index(*ix, id);
   if (id_out) *id_out = id;
   return true;
@@ -172,8 +186,49 @@ TupleId Relation::lookup(std::uint32_t index, const Value* key) const {
   }
 }
 
+bool Relation::any_with_key(std::uint32_t index, const Value* key) const {
+  for (TupleId id = lookup(index, key); id != kNoTuple; id = next_in_chain(index, id))
+    if (alive(id)) return true;
+  return false;
+}
+
+void Relation::compact(std::vector<TupleId>* kept) {
+  std::vector<Value> values;
+  std::vector<TupleId> ids;
+  for (TupleId id = 0; id < size_; ++id) {
+    if (!alive(id)) continue;
+    const Value* t = tuple(id);
+    values.insert(values.end(), t, t + arity_);
+    ids.push_back(id);
+  }
+  clear();
+  for (std::size_t i = 0; i < ids.size(); ++i) insert(values.data() + i * arity_);
+  if (kept) kept->swap(ids);
+}
+
+void Relation::swap_contents(Relation& other) {
+  std::swap(size_, other.size_);
+  std::swap(live_, other.live_);
+  chunks_.swap(other.chunks_);
+  death_.swap(other.death_);
+  removed_.swap(other.removed_);
+  set_.swap(other.set_);
+  indexes_.swap(other.indexes_);
+}
+
+std::unique_ptr<Relation> Relation::empty_like() const {
+  auto r = std::make_unique<Relation>(name_, arity_);
+  for (const auto& ix : indexes_) r->indexes_.push_back(std::make_unique<ColumnIndex>(ix->columns_));
+  return r;
+}
+
 void Relation::clear() {
   size_ = 0;
+  live_ = 0;
+  death_.clear();
+  death_.shrink_to_fit();
+  removed_.clear();
+  removed_.shrink_to_fit();
   chunks_.clear();
   set_.clear();
   set_.shrink_to_fit();
@@ -189,7 +244,8 @@ void Relation::clear() {
 
 std::size_t Relation::memory_bytes() const {
   std::size_t bytes = chunks_.size() * (static_cast<std::size_t>(width_) << kChunkBits) * sizeof(Value);
-  bytes += set_.capacity() * sizeof(TupleId);
+  bytes += set_.capacity() * sizeof(TupleId) + death_.capacity() * sizeof(std::uint32_t);
+  bytes += removed_.capacity() * sizeof(TupleId);
   for (const auto& ix : indexes_) bytes += (ix->slots_.capacity() + ix->next_.capacity()) * sizeof(TupleId);
   return bytes;
 }

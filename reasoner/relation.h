@@ -4,6 +4,11 @@
 // Ids grow in insertion order, so the tuples that one round of semi-naive evaluation added are an
 // id range: delta relations are ranges, never copies. Index chains are kept newest-first, so a
 // lookup restricted to an id range skips what is too new and stops at what is too old.
+//
+// Removal leaves a tombstone: the tuple keeps its id and its values (so a deletion can still be
+// joined against), is marked with its position in the removal log, and is skipped by readers of
+// the current state. A reader that remembers the log's length sees the relation as it was then
+// (every tuple whose removal came later is still visible to it). compact() drops the tombstones.
 #pragma once
 
 #include <cstdint>
@@ -17,6 +22,8 @@ namespace restock::reasoner {
 
 using TupleId = std::uint32_t;
 constexpr TupleId kNoTuple = 0xffffffffu;
+/// A visibility threshold that admits only tuples not removed (see Relation::visible).
+constexpr std::uint32_t kLive = 0xffffffffu;
 
 /// A hash index over some columns of a relation. Each distinct key has a slot holding the newest
 /// tuple with that key; `next` links each tuple to the previous one with the same key.
@@ -41,18 +48,45 @@ class Relation {
 
   const std::string& name() const { return name_; }
   std::uint32_t arity() const { return arity_; }
-  TupleId size() const { return size_; }
-  bool empty() const { return size_ == 0; }
+  /// Tuples present (not removed).
+  TupleId size() const { return live_; }
+  bool empty() const { return live_ == 0; }
+  /// One past the largest id: ids run from 0 to id_end(), removed ones included.
+  TupleId id_end() const { return size_; }
 
   const Value* tuple(TupleId id) const {
     return chunks_[id >> kChunkBits].get() + static_cast<std::size_t>(id & kChunkMask) * width_;
   }
 
-  /// Inserts unless present. Returns true when new; `id` receives the tuple's id either way.
+  /// Inserts unless present. Returns true when new; `id` receives the tuple's id either way. A
+  /// tuple inserted again after its removal gets a new id.
   bool insert(const Value* values, TupleId* id = nullptr);
-  /// The id of the tuple, or kNoTuple.
+  /// The id of the tuple, or kNoTuple (removed tuples are not found).
   TupleId find(const Value* values) const;
   bool contains(const Value* values) const { return find(values) != kNoTuple; }
+  /// The id of a copy of the tuple visible from `from` (see visible()) with an id below
+  /// `id_limit`, or kNoTuple.
+  TupleId find_visible(const Value* values, std::uint32_t from, TupleId id_limit = kNoTuple) const;
+
+  /// Removes the tuple `id` (present): appends it to the removal log and leaves a tombstone.
+  void remove(TupleId id);
+  bool alive(TupleId id) const { return death_.empty() || death_[id] == kLive; }
+  /// Whether tuple `id` is visible to a reader that has seen `from` entries of the removal log:
+  /// present, or removed at log position `from` or later. `from` = kLive: present only.
+  bool visible(TupleId id, std::uint32_t from) const { return death_.empty() || death_[id] >= from; }
+  /// The removal log: ids in the order they were removed.
+  const std::vector<TupleId>& removal_log() const { return removed_; }
+  std::uint32_t log_size() const { return static_cast<std::uint32_t>(removed_.size()); }
+  /// Tuples removed and not yet compacted away.
+  TupleId removed_count() const { return size_ - live_; }
+  /// Drops the removed tuples: renumbers ids (the old id of each kept tuple, in order, goes to
+  /// `kept` if given), rebuilds the set and the indexes, empties the log. Increments generation().
+  void compact(std::vector<TupleId>* kept = nullptr);
+  /// Exchanges the tuples (and indexes, removal log) with `other`, which must have the same arity
+  /// and the same indexes declared in the same order; generation() stays with each object.
+  void swap_contents(Relation& other);
+  /// An empty relation with the same name, arity and indexes.
+  std::unique_ptr<Relation> empty_like() const;
 
   /// The index over `columns` (ascending), built on first request and maintained from then on.
   std::uint32_t index_for(const std::vector<std::uint32_t>& columns);
@@ -60,7 +94,10 @@ class Relation {
   std::size_t index_count() const { return indexes_.size(); }
 
   /// Newest tuple whose indexed columns equal `key` (one value per indexed column), or kNoTuple.
+  /// Removed tuples stay in the chains: readers check visible().
   TupleId lookup(std::uint32_t index, const Value* key) const;
+  /// Whether a present tuple has these values in the index's columns.
+  bool any_with_key(std::uint32_t index, const Value* key) const;
   /// The next older tuple with the same key as `id` in that index, or kNoTuple.
   TupleId next_in_chain(std::uint32_t index, TupleId id) const { return indexes_[index]->next_[id]; }
 
@@ -70,7 +107,7 @@ class Relation {
   /// indexes. Increments generation().
   template <typename Keep>
   void filter(Keep keep);
-  /// Changes whenever ids are invalidated (clear, filter): range bookkeeping restarts then.
+  /// Changes whenever ids are invalidated (clear, filter, compact): range bookkeeping restarts then.
   std::uint64_t generation() const { return generation_; }
 
   /// Bytes held by the storage and its indexes (for statistics).
@@ -92,8 +129,11 @@ class Relation {
   std::string name_;
   std::uint32_t arity_;
   std::uint32_t width_;  // max(arity, 1)
-  TupleId size_ = 0;
+  TupleId size_ = 0;  // ids handed out
+  TupleId live_ = 0;  // of those, not removed
   std::vector<std::unique_ptr<Value[]>> chunks_;
+  std::vector<std::uint32_t> death_;  // per id: its position in removed_, or kLive; empty: none removed
+  std::vector<TupleId> removed_;
   std::vector<TupleId> set_;  // open addressing over whole tuples; kNoTuple = empty
   std::vector<std::unique_ptr<ColumnIndex>> indexes_;
   std::uint64_t generation_ = 0;
@@ -105,7 +145,7 @@ void Relation::filter(Keep keep) {
   TupleId n = 0;
   for (TupleId id = 0; id < size_; ++id) {
     const Value* t = tuple(id);
-    if (keep(t)) {
+    if (alive(id) && keep(t)) {
       kept.insert(kept.end(), t, t + arity_);
       ++n;
     }

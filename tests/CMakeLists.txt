@@ -9,6 +9,9 @@ if(REASONER_TEST_SOURCES)
   target_link_libraries(reasoner_tests PRIVATE restock_reasoner GTest::gtest GTest::gtest_main restock_warnings)
   gtest_discover_tests(reasoner_tests DISCOVERY_TIMEOUT 60)
 endif()
+# A benchmark, not a test: tests/benchmarks/datalog/incremental.py runs it.
+add_executable(incremental_bench ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/datalog/incremental_bench.cpp)
+target_link_libraries(incremental_bench PRIVATE restock_reasoner restock_warnings)
 
 file(GLOB PLANNER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/planner/*_test.cpp)
 if(PLANNER_TEST_SOURCES)

@@ -489,10 +489,11 @@ TEST(EngineTest, InsertionOnAMonotoneProgramDoesNotRecompute) {
   ASSERT_TRUE(e.evaluate());
   EXPECT_EQ(e.stats().strata_evaluated, 0u);
   EXPECT_EQ(e.stats().strata_recomputed, 0u);
-  // a retraction recomputes
+  // a retraction removes what lost its support, within the stratum: no recomputation
   ASSERT_TRUE(e.retract_fact("edge(1, 2)"));
   ASSERT_TRUE(e.evaluate());
-  EXPECT_GE(e.stats().strata_recomputed, 1u);
+  EXPECT_EQ(e.stats().strata_evaluated, 1u);
+  EXPECT_EQ(e.stats().strata_recomputed, 0u);
   EXPECT_EQ(rows(e, "path"), (std::vector<std::string>{"path(2, 3)", "path(2, 4)", "path(3, 4)"}));
 }
 
@@ -519,38 +520,70 @@ TEST(EngineTest, InsertionSeenByNegationRecomputesThatStratum) {
   EXPECT_GE(e.stats().strata_recomputed, 1u);
 }
 
-TEST(EngineTest, TrackChangesReportsAddedAndRemovedDerivedTuples) {
+// The change list as text: "relation: +atom -atom" per relation, in order.
+std::string describe_changes(Engine& e) {
+  std::string text;
+  for (const auto& entry : e.last_changes().relations) {
+    text += entry.relation + ":";
+    for (const auto& t : entry.added) text += " +" + e.format_atom(entry.relation, t);
+    for (const auto& t : entry.removed) text += " -" + e.format_atom(entry.relation, t);
+    text += "\n";
+  }
+  return text;
+}
+
+TEST(EngineTest, TrackChangesReportsAddedAndRemovedTuples) {
   Engine e;
   e.set_track_changes(true);
   load(e, std::string(kTc) + "edge(1, 2).\n");
-  ASSERT_EQ(e.last_changes().relations.size(), 1u);
-  EXPECT_EQ(e.last_changes().relations[0].relation, "path");
-  EXPECT_EQ(e.last_changes().relations[0].added.size(), 1u);
+  // the first evaluation: what the program's facts derive
+  EXPECT_EQ(describe_changes(e), "path: +path(1, 2)\n");
 
+  // the asserted input fact is in the list, and what it derives
   ASSERT_TRUE(e.add_fact("edge(2, 3)"));
   ASSERT_TRUE(e.evaluate());
-  const Changes& c = e.last_changes();
-  ASSERT_EQ(c.relations.size(), 1u);  // input relations are not reported
-  EXPECT_EQ(c.relations[0].relation, "path");
-  std::vector<std::string> added;
-  for (const auto& t : c.relations[0].added) added.push_back(e.format_atom("path", t));
-  EXPECT_EQ(added, (std::vector<std::string>{"path(1, 3)", "path(2, 3)"}));
-  EXPECT_TRUE(c.relations[0].removed.empty());
+  EXPECT_EQ(describe_changes(e), "edge: +edge(2, 3)\npath: +path(1, 3) +path(2, 3)\n");
 
   ASSERT_TRUE(e.retract_fact("edge(1, 2)"));
   ASSERT_TRUE(e.evaluate());
-  const Changes& r = e.last_changes();
-  ASSERT_EQ(r.relations.size(), 1u);
-  std::vector<std::string> removed;
-  for (const auto& t : r.relations[0].removed) removed.push_back(e.format_atom("path", t));
-  EXPECT_EQ(removed, (std::vector<std::string>{"path(1, 2)", "path(1, 3)"}));
-  EXPECT_TRUE(r.relations[0].added.empty());
+  EXPECT_EQ(describe_changes(e), "edge: -edge(1, 2)\npath: -path(1, 2) -path(1, 3)\n");
 
   // a change that cancels out reports nothing
   ASSERT_TRUE(e.add_fact("edge(9, 9)"));
   ASSERT_TRUE(e.retract_fact("edge(9, 9)"));
   ASSERT_TRUE(e.evaluate());
-  EXPECT_TRUE(e.last_changes().empty());
+  EXPECT_TRUE(e.last_changes().empty()) << describe_changes(e);
+  // so does asserting a fact that holds already, and retracting and asserting one
+  ASSERT_TRUE(e.add_fact("edge(2, 3)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_TRUE(e.last_changes().empty()) << describe_changes(e);
+  ASSERT_TRUE(e.retract_fact("edge(2, 3)"));
+  ASSERT_TRUE(e.add_fact("edge(2, 3)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_TRUE(e.last_changes().empty()) << describe_changes(e);
+}
+
+TEST(EngineTest, TrackChangesShowsTheInputFactOfARelationWithRulesBothWays) {
+  Engine e;
+  e.set_track_changes(true);
+  load(e, ".decl p0(x:number)\n.decl p1(x:number)\n.decl q(x:number)\np0(X) :- q(X).\np1(X) :- p0(X).\n");
+  ASSERT_TRUE(e.add_fact("p0(7)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(describe_changes(e), "p0: +p0(7)\np1: +p1(7)\n");
+  ASSERT_TRUE(e.retract_fact("p0(7)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(describe_changes(e), "p0: -p0(7)\np1: -p1(7)\n");
+  // an input fact that rules also derive: retracting it changes nothing
+  ASSERT_TRUE(e.add_fact("q(3)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(describe_changes(e), "p0: +p0(3)\np1: +p1(3)\nq: +q(3)\n");  // in declaration order
+  ASSERT_TRUE(e.add_fact("p0(3)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_TRUE(e.last_changes().empty()) << describe_changes(e);
+  ASSERT_TRUE(e.retract_fact("p0(3)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_TRUE(e.last_changes().empty()) << describe_changes(e);
+  EXPECT_EQ(e.holds("p1(3)"), std::optional<bool>(true));
 }
 
 TEST(EngineTest, TrackChangesAcrossStrataWithNegation) {
@@ -562,13 +595,7 @@ TEST(EngineTest, TrackChangesAcrossStrataWithNegation) {
   ASSERT_TRUE(e.add_fact("bad(1)"));
   ASSERT_TRUE(e.add_fact("n(3)"));
   ASSERT_TRUE(e.evaluate());
-  ASSERT_EQ(e.last_changes().relations.size(), 1u);
-  const auto& entry = e.last_changes().relations[0];
-  EXPECT_EQ(entry.relation, "good");
-  ASSERT_EQ(entry.added.size(), 1u);
-  EXPECT_EQ(e.format_atom("good", entry.added[0]), "good(3)");
-  ASSERT_EQ(entry.removed.size(), 1u);
-  EXPECT_EQ(e.format_atom("good", entry.removed[0]), "good(1)");
+  EXPECT_EQ(describe_changes(e), "n: +n(3)\nbad: +bad(1)\ngood: +good(3) -good(1)\n");
 }
 
 TEST(EngineTest, LoadingMoreRulesAfterEvaluationKeepsAddedFacts) {
@@ -990,20 +1017,11 @@ TEST(EngineTest, ExplainDoesNotReportSpuriousChanges) {
   ASSERT_TRUE(e.add_fact("edge(3, 4)"));
   ASSERT_TRUE(e.evaluate());
   ASSERT_FALSE(e.last_changes().empty());
-  auto describe = [&]() {
-    std::string text;
-    for (const auto& entry : e.last_changes().relations) {
-      text += entry.relation + ":";
-      for (const auto& t : entry.added) text += " +" + e.format_atom(entry.relation, t);
-      for (const auto& t : entry.removed) text += " -" + e.format_atom(entry.relation, t);
-      text += "\n";
-    }
-    return text;
-  };
+  auto describe = [&]() { return describe_changes(e); };
   // Explaining changes no fact: the changes of the user's last evaluate() stay as they were
   // (explain's own re-evaluation with provenance adds nothing to them).
   std::string before = describe();
-  EXPECT_EQ(before, "path: +path(1, 4) +path(2, 4) +path(3, 4)\n");
+  EXPECT_EQ(before, "edge: +edge(3, 4)\npath: +path(1, 4) +path(2, 4) +path(3, 4)\n");
   ASSERT_TRUE(e.explain("path(1, 4)"));
   EXPECT_EQ(describe(), before);
   ASSERT_TRUE(e.evaluate());
