@@ -30,8 +30,8 @@ const char* kHelp =
     "Commands:\n"
     "  :why ATOM          the derivation of ATOM (each answer, if it has variables)\n"
     "  :whynot ATOM       for each rule of ATOM's relation, the first body literal that fails\n"
-    "  :assert FACT.      add an input fact; shows the derived facts that changed\n"
-    "  :retract FACT.     retract an input fact; shows the derived facts that changed\n"
+    "  :assert FACT.      add an input fact; shows the facts that changed (it, and what it derives)\n"
+    "  :retract FACT.     retract an input fact; shows the facts that changed (it, and what it derived)\n"
     "  :load FILE         load more rules or facts\n"
     "  :relations         every relation: arity, types, tuple count\n"
     "  :rules NAME        the rules that derive NAME\n"
@@ -137,16 +137,21 @@ void Repl::flush_diagnostics() {
   engine_->diagnostics().clear();
 }
 
-void Repl::show_changes() {
+void Repl::show_changes(const std::string& first) {
   const auto& changes = engine_->last_changes();
   if (changes.empty()) {
-    out_ << "no derived fact changed\n";
+    out_ << "no fact changed\n";
     return;
   }
-  for (const auto& entry : changes.relations) {
+  // The asserted or retracted fact's relation first, then the others in declaration order.
+  auto print = [&](const reasoner::Changes::Entry& entry) {
     for (const auto& t : entry.added) out_ << "+ " << engine_->format_atom(entry.relation, t) << "\n";
     for (const auto& t : entry.removed) out_ << "- " << engine_->format_atom(entry.relation, t) << "\n";
-  }
+  };
+  for (const auto& entry : changes.relations)
+    if (entry.relation == first) print(entry);
+  for (const auto& entry : changes.relations)
+    if (entry.relation != first) print(entry);
 }
 
 void Repl::query(const std::string& text) {
@@ -263,7 +268,7 @@ void Repl::update(const std::string& fact, bool assert_it) {
   engine_->evaluate();
   flush_diagnostics();
   out_ << (assert_it ? "asserted " : "retracted ") << text << "\n";
-  show_changes();
+  show_changes(trim(text.substr(0, text.find('('))));
 }
 
 void Repl::load(const std::string& file) {

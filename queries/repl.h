@@ -42,7 +42,8 @@ class Repl {
   void plan(const std::string& query);
   void help();
   void flush_diagnostics();
-  void show_changes();
+  /// The last evaluation's change list; the entries of relation `first` come first.
+  void show_changes(const std::string& first = "");
 
   std::ostream& out_;
   std::ostream& err_;
