@@ -135,16 +135,16 @@ class InsertSink : public Sink {
   std::vector<Value> buffer_;
 };
 
-/// Collects the ids of the present head tuples that solutions derive (the tuples that lose a
-/// derivation when the solutions run over removed tuples).
+/// Collects the ids of the head tuples that solutions derive, if visible from `from` (present
+/// ones with kLive: the tuples that lose a derivation when the solutions run over removed tuples).
 class AffectedSink : public Sink {
  public:
-  AffectedSink(const Relation& head, const Plan& plan, std::vector<TupleId>& out)
-      : head_(head), plan_(plan), out_(out), buffer_(plan.head.size()) {}
+  AffectedSink(const Relation& head, const Plan& plan, std::uint32_t from, std::vector<TupleId>& out)
+      : head_(head), plan_(plan), from_(from), out_(out), buffer_(plan.head.size()) {}
   bool emit(Executor& ex) override {
     for (std::size_t i = 0; i < plan_.head.size(); ++i)
       if (!ex.eval(plan_.head[i], buffer_[i])) return true;
-    TupleId id = head_.find(buffer_.data());
+    TupleId id = head_.find_visible(buffer_.data(), from_);
     if (id != kNoTuple) out_.push_back(id);
     return true;
   }
@@ -152,6 +152,7 @@ class AffectedSink : public Sink {
  private:
   const Relation& head_;
   const Plan& plan_;
+  std::uint32_t from_;
   std::vector<TupleId>& out_;
   std::vector<Value> buffer_;
 };
@@ -466,6 +467,23 @@ void Engine::Impl::compile() {
 // Nothing is diffed or copied to report changes: the change list is read off the removal logs
 // and the ids added since the last evaluate().
 
+namespace {
+
+// Whether the relation differs from what a reader saw at `w`. A tuple removed and derived again
+// (as removal under recursion does) is no difference: the reader's negations and aggregates
+// would give what they gave.
+bool net_change(const Relation& rel, const Watermark& w) {
+  if (rel.generation() != w.generation) return true;
+  const auto& log = rel.removal_log();
+  for (std::uint32_t i = w.log; i < log.size(); ++i)
+    if (log[i] < w.seen && !rel.contains(rel.tuple(log[i]))) return true;
+  for (TupleId id = w.seen; id < rel.id_end(); ++id)
+    if (rel.alive(id) && rel.find_visible(rel.tuple(id), w.log, w.seen) == kNoTuple) return true;
+  return false;
+}
+
+}  // namespace
+
 bool Engine::Impl::is_own(const Stratum& s, std::uint32_t r) const {
   return std::find(s.relations.begin(), s.relations.end(), r) != s.relations.end();
 }
@@ -561,33 +579,41 @@ void Engine::Impl::remove_unsupported(std::size_t index) {
     }
     from[r] = w.log;
     const auto& log = rel.removal_log();
+    // Not the younger ones (it never saw them), nor those present again (derived anew).
     for (std::uint32_t i = w.log; i < log.size(); ++i)
-      if (log[i] < w.seen) removed[r].push_back(log[i]);  // younger ones it never saw
+      if (log[i] < w.seen && rel.removal_current(i) && !rel.contains(rel.tuple(log[i])))
+        removed[r].push_back(log[i]);
   }
   for (std::uint32_t r : s.relations) {
     if (!from.count(r)) from[r] = rels[r].data->log_size();
     for (TupleId id : rels[r].retracted) affected[r].push_back(id);
   }
   std::vector<Range> ranges;
-  std::vector<Value> t;
-  while (true) {
+  // Runs each rule with one atom over `delta`'s tuples: the head tuples visible to `find_from`
+  // (kLive, or the removal-log positions of `from`) go to `out`.
+  auto derived_from = [&](std::map<std::uint32_t, std::vector<TupleId>>& delta, bool old_view, bool find_removed,
+                          std::map<std::uint32_t, std::vector<TupleId>>& out) {
     for (auto& rv : st.rules) {
       if (rv.constant) continue;
       for (const Plan& p : rv.variants) {
         std::uint32_t dr = p.atom_relations[p.delta_atom];
-        auto it = removed.find(dr);
-        if (it == removed.end() || it->second.empty()) continue;
+        auto it = delta.find(dr);
+        if (it == delta.end() || it->second.empty()) continue;
         ranges.clear();
         for (std::size_t k = 0; k < p.atom_relations.size(); ++k) {
           std::uint32_t a = p.atom_relations[k];
-          Range range{0, rels[a].data->id_end(), from[a]};
+          Range range{0, rels[a].data->id_end(), old_view ? from[a] : kLive};
           if (static_cast<int>(k) == p.delta_atom) range.ids = &it->second;
           ranges.push_back(range);
         }
-        AffectedSink sink(*rels[p.head_relation].data, p, affected[p.head_relation]);
+        std::uint32_t h = p.head_relation;
+        AffectedSink sink(*rels[h].data, p, find_removed ? from[h] : kLive, out[h]);
         executor->run(p, ranges, sink);
       }
     }
+  };
+  while (true) {
+    derived_from(removed, true, false, affected);
     removed.clear();
     bool any = false;
     for (auto& [r, ids] : affected) {
@@ -607,17 +633,30 @@ void Engine::Impl::remove_unsupported(std::size_t index) {
     affected.clear();
     if (!any) break;
   }
-  // Rederive: what was removed but still has a derivation comes back.
-  for (std::uint32_t r : s.relations) {
+  // Rederive: what was removed but still has a derivation comes back, with its id (so the strata
+  // above see no change) and a new height; what it derives among the removed comes back in turn.
+  std::map<std::uint32_t, std::vector<TupleId>> revived, next;
+  auto revive_if_supported = [&](std::uint32_t r, TupleId id) {
     RelationState& rs = rels[r];
-    const auto& log = rs.data->removal_log();
-    for (std::uint32_t i = from[r]; i < log.size(); ++i) {
-      const Value* v = rs.data->tuple(log[i]);
-      t.assign(v, v + rs.data->arity());
-      std::uint32_t h = 0;
-      if (rs.data->contains(t.data()) || !supported(index, r, t.data(), kLive, &h)) continue;
-      rs.data->insert(t.data());
-      rs.height.push_back(h);
+    const Value* v = rs.data->tuple(id);
+    std::uint32_t h = 0;
+    if (rs.data->alive(id) || rs.data->contains(v) || !supported(index, r, v, kLive, &h)) return;
+    rs.data->revive(id);
+    rs.height[id] = h;
+    revived[r].push_back(id);
+  };
+  for (std::uint32_t r : s.relations) {
+    const auto& log = rels[r].data->removal_log();
+    for (std::uint32_t i = from[r]; i < log.size(); ++i) revive_if_supported(r, log[i]);
+  }
+  while (!revived.empty()) {
+    next.clear();
+    derived_from(revived, false, true, next);
+    revived.clear();
+    for (auto& [r, ids] : next) {
+      std::sort(ids.begin(), ids.end());
+      ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+      for (TupleId id : ids) revive_if_supported(r, id);
     }
   }
 }
@@ -667,10 +706,8 @@ void Engine::Impl::evaluate_stratum(std::size_t index) {
   const Stratum& s = analysis.strata[index];
   StratumState& st = strata[index];
   bool recompute = false, news = false, removals = false;
-  for (auto& [r, w] : st.other_reads) {
-    const Relation& rel = *rels[r].data;
-    if (rel.generation() != w.generation || rel.id_end() != w.seen || rel.log_size() != w.log) recompute = true;
-  }
+  for (auto& [r, w] : st.other_reads)
+    if (net_change(*rels[r].data, w)) recompute = true;
   for (auto& [r, w] : st.positive_reads) {
     const Relation& rel = *rels[r].data;
     bool own = is_own(s, r);
@@ -723,7 +760,7 @@ void Engine::Impl::record_changes() {
     // Removed: present at the mark (an id below it, removed since) and not present now.
     const auto& log = d.removal_log();
     for (std::uint32_t i = rs.mark_log; i < log.size(); ++i) {
-      if (log[i] >= rs.mark_end) continue;
+      if (log[i] >= rs.mark_end || !d.removal_current(i)) continue;
       const Value* t = d.tuple(log[i]);
       if (!d.contains(t)) e.removed.emplace_back(t, t + d.arity());
     }

@@ -186,6 +186,11 @@ TupleId Relation::lookup(std::uint32_t index, const Value* key) const {
   }
 }
 
+void Relation::revive(TupleId id) {
+  death_[id] = kLive;
+  ++live_;
+}
+
 bool Relation::any_with_key(std::uint32_t index, const Value* key) const {
   for (TupleId id = lookup(index, key); id != kNoTuple; id = next_in_chain(index, id))
     if (alive(id)) return true;

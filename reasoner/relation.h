@@ -70,7 +70,12 @@ class Relation {
 
   /// Removes the tuple `id` (present): appends it to the removal log and leaves a tombstone.
   void remove(TupleId id);
+  /// Makes a removed tuple present again, with its id (its log entry stays, no longer current).
+  /// The caller makes sure no present tuple has the same values.
+  void revive(TupleId id);
   bool alive(TupleId id) const { return death_.empty() || death_[id] == kLive; }
+  /// Whether log entry `i` is its tuple's removal now (not revived since, nor removed again later).
+  bool removal_current(std::uint32_t i) const { return death_[removed_[i]] == i; }
   /// Whether tuple `id` is visible to a reader that has seen `from` entries of the removal log:
   /// present, or removed at log position `from` or later. `from` = kLive: present only.
   bool visible(TupleId id, std::uint32_t from) const { return death_.empty() || death_[id] >= from; }
