@@ -42,8 +42,19 @@ struct RelationState {
   Relation& facts() { return base ? *base : *data; }
 };
 
+/// A rule with one negated atom `!n(...)` run for the changes of n: `lose` has the atom positive
+/// (over n's new tuples it finds the derivations they invalidate), `gain` has it positive over n's
+/// removed tuples and keeps the negation (it finds the derivations they allow).
+struct NegationVariant {
+  std::uint32_t relation;
+  std::shared_ptr<Clause> lose_clause, gain_clause;  // the plans point into them
+  Plan lose, gain;
+  std::vector<char> lose_same_stratum, gain_same_stratum;
+};
+
 struct RuleVariants {
   std::uint32_t clause;
+  std::vector<NegationVariant> negations;
   std::vector<Plan> variants;  // one per positive atom (that atom's delta first); or one, if none
   bool constant = false;       // no positive atoms: runs once per recomputation
   std::vector<char> same_stratum;  // per positive atom: its relation is in the head's stratum
@@ -55,31 +66,36 @@ struct StratumState {
   std::vector<RuleVariants> rules;
   std::map<std::uint32_t, Watermark> positive_reads;  // relation -> what this stratum has seen
   std::map<std::uint32_t, Watermark> other_reads;     // negated or aggregated relations
+  std::vector<std::uint32_t> aggregated;              // of those, read in aggregates (a change recomputes)
   bool done_once = false;
 };
 
-void literal_relations(const std::vector<Literal>& body, const Analysis& a, std::set<std::uint32_t>& positive,
-                       std::set<std::uint32_t>& other, bool inside_aggregate);
+/// The relations a body reads: positive atoms outside aggregates, and the others (negated or
+/// in an aggregate); `aggregated` receives those read inside an aggregate.
+struct BodyReads {
+  std::set<std::uint32_t> positive, other, aggregated;
+};
 
-void expr_relations(const Expr& e, const Analysis& a, std::set<std::uint32_t>& positive,
-                    std::set<std::uint32_t>& other) {
-  if (e.kind == Expr::Kind::Aggregate) literal_relations(e.aggregate->body, a, positive, other, true);
-  for (const auto& x : e.args) expr_relations(x, a, positive, other);
+void literal_relations(const std::vector<Literal>& body, const Analysis& a, BodyReads& reads, bool inside_aggregate);
+
+void expr_relations(const Expr& e, const Analysis& a, BodyReads& reads, bool inside_aggregate) {
+  if (e.kind == Expr::Kind::Aggregate) literal_relations(e.aggregate->body, a, reads, true);
+  for (const auto& x : e.args) expr_relations(x, a, reads, inside_aggregate);
 }
 
-void literal_relations(const std::vector<Literal>& body, const Analysis& a, std::set<std::uint32_t>& positive,
-                       std::set<std::uint32_t>& other, bool inside_aggregate) {
+void literal_relations(const std::vector<Literal>& body, const Analysis& a, BodyReads& reads, bool inside_aggregate) {
   for (const auto& l : body) {
     if (l.kind == Literal::Kind::Positive || l.kind == Literal::Kind::Negative) {
       std::uint32_t r = a.relation_index.at(l.atom.relation);
       if (l.kind == Literal::Kind::Positive && !inside_aggregate)
-        positive.insert(r);
+        reads.positive.insert(r);
       else
-        other.insert(r);
-      for (const auto& e : l.atom.args) expr_relations(e, a, positive, other);
+        reads.other.insert(r);
+      if (inside_aggregate) reads.aggregated.insert(r);
+      for (const auto& e : l.atom.args) expr_relations(e, a, reads, inside_aggregate);
     } else if (l.kind == Literal::Kind::Constraint) {
-      expr_relations(l.lhs, a, positive, other);
-      expr_relations(l.rhs, a, positive, other);
+      expr_relations(l.lhs, a, reads, inside_aggregate);
+      expr_relations(l.rhs, a, reads, inside_aggregate);
     }
   }
 }
@@ -244,13 +260,15 @@ struct Engine::Impl {
   bool read_inputs();
   bool read_fact_file(std::uint32_t r, const IoDirective& d);
   void compile();
+  void compile_negations(const Stratum& s, const Clause& clause, RuleVariants& rv);
   bool evaluate();
   // Evaluation of one stratum (incremental.cpp's part of the engine, below).
   void evaluate_stratum(std::size_t index);
   bool is_own(const Stratum& s, std::uint32_t r) const;
   void run_constant_rules(StratumState& st);
   void run_semi_naive(StratumState& st);
-  void remove_unsupported(std::size_t index);
+  void remove_unsupported(std::size_t index, std::map<std::uint32_t, std::vector<TupleId>>& gained);
+  void derive_from_lost(StratumState& st, std::map<std::uint32_t, std::vector<TupleId>>& lost);
   void recompute_stratum(std::size_t index);
   bool supported(std::size_t stratum, std::uint32_t r, const Value* t, std::uint32_t limit, std::uint32_t* height);
   void record_changes();
@@ -426,7 +444,7 @@ void Engine::Impl::compile() {
   for (std::size_t si = 0; si < analysis.strata.size(); ++si) {
     const Stratum& s = analysis.strata[si];
     StratumState& st = strata[si];
-    std::set<std::uint32_t> positive, other;
+    BodyReads reads;
     for (std::uint32_t c : s.clauses) {
       const Clause& clause = program.clauses[c];
       RuleVariants rv;
@@ -445,12 +463,14 @@ void Engine::Impl::compile() {
       // The support check looks at the head's stratum last: other strata are complete, and
       // usually smaller (edges rather than paths).
       rv.check = compiler->compile_check(clause, s.relations, rv.check_slots);
+      compile_negations(s, clause, rv);
       st.rules.push_back(std::move(rv));
-      literal_relations(clause.body, analysis, positive, other, false);
-      for (const auto& e : clause.head.args) expr_relations(e, analysis, positive, other);
+      literal_relations(clause.body, analysis, reads, false);
+      for (const auto& e : clause.head.args) expr_relations(e, analysis, reads, false);
     }
-    for (auto r : positive) st.positive_reads[r] = {};
-    for (auto r : other) st.other_reads[r] = {};
+    for (auto r : reads.positive) st.positive_reads[r] = {};
+    for (auto r : reads.other) st.other_reads[r] = {};
+    st.aggregated.assign(reads.aggregated.begin(), reads.aggregated.end());
   }
 }
 
@@ -469,17 +489,22 @@ void Engine::Impl::compile() {
 
 namespace {
 
-// Whether the relation differs from what a reader saw at `w`. A tuple removed and derived again
-// (as removal under recursion does) is no difference: the reader's negations and aggregates
-// would give what they gave.
-bool net_change(const Relation& rel, const Watermark& w) {
-  if (rel.generation() != w.generation) return true;
+// What changed in a relation since a reader saw it at `w`: the present tuples it did not see and
+// the tuples it saw that are gone. A tuple removed and derived again (as removal under recursion
+// does) is no change: the reader's negations and aggregates would give what they gave.
+void net_changes(const Relation& rel, const Watermark& w, std::vector<TupleId>* gained, std::vector<TupleId>* lost) {
   const auto& log = rel.removal_log();
   for (std::uint32_t i = w.log; i < log.size(); ++i)
-    if (log[i] < w.seen && !rel.contains(rel.tuple(log[i]))) return true;
+    if (log[i] < w.seen && rel.removal_current(i) && !rel.contains(rel.tuple(log[i]))) lost->push_back(log[i]);
   for (TupleId id = w.seen; id < rel.id_end(); ++id)
-    if (rel.alive(id) && rel.find_visible(rel.tuple(id), w.log, w.seen) == kNoTuple) return true;
-  return false;
+    if (rel.alive(id) && rel.find_visible(rel.tuple(id), w.log, w.seen) == kNoTuple) gained->push_back(id);
+}
+
+bool net_change(const Relation& rel, const Watermark& w) {
+  if (rel.generation() != w.generation) return true;
+  std::vector<TupleId> gained, lost;
+  net_changes(rel, w, &gained, &lost);
+  return !gained.empty() || !lost.empty();
 }
 
 }  // namespace
@@ -566,7 +591,24 @@ bool Engine::Impl::supported(std::size_t stratum, std::uint32_t r, const Value* 
 // recursion: a tuple cannot keep itself through a cycle. Removed tuples that still have some
 // derivation are then inserted again (with new heights), and semi-naive evaluation continues from
 // them.
-void Engine::Impl::remove_unsupported(std::size_t index) {
+// What the negated relations' removed tuples allow: each rule with a negation over them runs with
+// that atom positive over the removed tuples (the negation itself still checked).
+void Engine::Impl::derive_from_lost(StratumState& st, std::map<std::uint32_t, std::vector<TupleId>>& lost) {
+  std::vector<Range> ranges;
+  for (auto& rv : st.rules)
+    for (auto& nv : rv.negations) {
+      auto it = lost.find(nv.relation);
+      if (it == lost.end() || it->second.empty()) continue;
+      const Plan& p = nv.gain;
+      ranges.clear();
+      for (std::uint32_t a : p.atom_relations) ranges.push_back({0, rels[a].data->id_end()});
+      ranges[static_cast<std::size_t>(p.delta_atom)] = {0, kNoTuple, st.other_reads[nv.relation].log, &it->second};
+      InsertSink sink(rels[p.head_relation], p, nv.gain_same_stratum, rels);
+      executor->run(p, ranges, sink);
+    }
+}
+
+void Engine::Impl::remove_unsupported(std::size_t index, std::map<std::uint32_t, std::vector<TupleId>>& gained) {
   const Stratum& s = analysis.strata[index];
   StratumState& st = strata[index];
   std::map<std::uint32_t, std::uint32_t> from;  // per relation read: the log position it was seen at
@@ -612,6 +654,18 @@ void Engine::Impl::remove_unsupported(std::size_t index) {
       }
     }
   };
+  // New tuples of negated relations invalidate the derivations whose negation they match.
+  for (auto& rv : st.rules)
+    for (auto& nv : rv.negations) {
+      auto it = gained.find(nv.relation);
+      if (it == gained.end() || it->second.empty()) continue;
+      const Plan& p = nv.lose;
+      ranges.clear();
+      for (std::uint32_t a : p.atom_relations) ranges.push_back({0, rels[a].data->id_end(), from.count(a) ? from[a] : kLive});
+      ranges[static_cast<std::size_t>(p.delta_atom)] = {0, kNoTuple, kLive, &it->second};
+      AffectedSink sink(*rels[p.head_relation].data, p, kLive, affected[p.head_relation]);
+      executor->run(p, ranges, sink);
+    }
   while (true) {
     derived_from(removed, true, false, affected);
     removed.clear();
@@ -702,12 +756,57 @@ void Engine::Impl::recompute_stratum(std::size_t index) {
   }
 }
 
+void Engine::Impl::compile_negations(const Stratum& s, const Clause& clause, RuleVariants& rv) {
+  for (std::size_t i = 0; i < clause.body.size(); ++i) {
+    if (clause.body[i].kind != Literal::Kind::Negative) continue;
+    NegationVariant nv;
+    nv.relation = analysis.relation_index.at(clause.body[i].atom.relation);
+    int position = 0;  // of the negated atom among the positive atoms, once positive
+    for (std::size_t j = 0; j < i; ++j)
+      if (clause.body[j].kind == Literal::Kind::Positive) ++position;
+    // The other negations are left out of `lose`: they would be checked against the relations as
+    // they are now, and a derivation that a new tuple invalidates must be found even if another
+    // new tuple invalidates it too. (The affected tuples are checked for support anyway.)
+    nv.lose_clause = std::make_shared<Clause>(clause);
+    nv.lose_clause->body.clear();
+    for (std::size_t j = 0; j < clause.body.size(); ++j) {
+      if (j != i && clause.body[j].kind == Literal::Kind::Negative) continue;
+      nv.lose_clause->body.push_back(clause.body[j]);
+      if (j == i) nv.lose_clause->body.back().kind = Literal::Kind::Positive;
+    }
+    nv.lose = compiler->compile_rule(*nv.lose_clause, position);
+    nv.gain_clause = std::make_shared<Clause>(clause);
+    Literal positive = clause.body[i];
+    positive.kind = Literal::Kind::Positive;
+    nv.gain_clause->body.push_back(positive);
+    int last = 0;
+    for (const auto& l : nv.gain_clause->body)
+      if (l.kind == Literal::Kind::Positive) ++last;
+    nv.gain = compiler->compile_rule(*nv.gain_clause, last - 1);
+    for (std::uint32_t r : nv.lose.atom_relations) nv.lose_same_stratum.push_back(is_own(s, r) ? 1 : 0);
+    for (std::uint32_t r : nv.gain.atom_relations) nv.gain_same_stratum.push_back(is_own(s, r) ? 1 : 0);
+    rv.negations.push_back(std::move(nv));
+  }
+}
+
 void Engine::Impl::evaluate_stratum(std::size_t index) {
   const Stratum& s = analysis.strata[index];
   StratumState& st = strata[index];
   bool recompute = false, news = false, removals = false;
-  for (auto& [r, w] : st.other_reads)
-    if (net_change(*rels[r].data, w)) recompute = true;
+  // Negated relations' changes are handled incrementally; an aggregate's input changing
+  // recomputes the stratum.
+  std::map<std::uint32_t, std::vector<TupleId>> gained, lost;
+  for (auto& [r, w] : st.other_reads) {
+    const Relation& rel = *rels[r].data;
+    bool aggregated = std::find(st.aggregated.begin(), st.aggregated.end(), r) != st.aggregated.end();
+    if (aggregated || rel.generation() != w.generation) {
+      if (net_change(rel, w)) recompute = true;
+      continue;
+    }
+    net_changes(rel, w, &gained[r], &lost[r]);
+    if (!gained[r].empty()) removals = true;
+    if (!lost[r].empty()) news = true;
+  }
   for (auto& [r, w] : st.positive_reads) {
     const Relation& rel = *rels[r].data;
     bool own = is_own(s, r);
@@ -735,7 +834,8 @@ void Engine::Impl::evaluate_stratum(std::size_t index) {
     ++stats.strata_recomputed;
     recompute_stratum(index);
   } else {
-    if (removals) remove_unsupported(index);
+    if (removals) remove_unsupported(index, gained);
+    derive_from_lost(st, lost);
     run_semi_naive(st);
   }
   auto seen_all = [&](std::map<std::uint32_t, Watermark>& reads) {

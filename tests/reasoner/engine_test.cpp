@@ -507,7 +507,7 @@ TEST(EngineTest, InsertionIntoOneComponentLeavesTheOtherAlone) {
   EXPECT_EQ(rows(e, "g"), (std::vector<std::string>{"g(1)", "g(2)"}));
 }
 
-TEST(EngineTest, InsertionSeenByNegationRecomputesThatStratum) {
+TEST(EngineTest, InsertionSeenByNegationUpdatesThatStratumWithoutRecomputing) {
   Engine e;
   load(e,
        ".decl n(x:number)\n.decl bad(x:number)\n.decl good(x:number)\n.decl both(x:number)\n"
@@ -517,7 +517,28 @@ TEST(EngineTest, InsertionSeenByNegationRecomputesThatStratum) {
   ASSERT_TRUE(e.evaluate());
   EXPECT_EQ(rows(e, "good"), (std::vector<std::string>{"good(1)"}));
   EXPECT_EQ(rows(e, "both"), (std::vector<std::string>{"both(2)"}));
-  EXPECT_GE(e.stats().strata_recomputed, 1u);
+  EXPECT_EQ(e.stats().strata_recomputed, 0u);
+  ASSERT_TRUE(e.retract_fact("bad(2)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(rows(e, "good"), (std::vector<std::string>{"good(1)", "good(2)"}));
+  EXPECT_TRUE(rows(e, "both").empty());
+  EXPECT_EQ(e.stats().strata_recomputed, 0u);
+}
+
+TEST(EngineTest, ChangeOfAnAggregatedRelationRecomputesThatStratum) {
+  Engine e;
+  load(e, ".decl n(x:number)\n.decl total(s:number)\nn(1). n(2).\ntotal(S) :- S = sum X : { n(X) }.\n");
+  EXPECT_EQ(rows(e, "total"), (std::vector<std::string>{"total(3)"}));
+  ASSERT_TRUE(e.add_fact("n(5)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(rows(e, "total"), (std::vector<std::string>{"total(8)"}));
+  EXPECT_EQ(e.stats().strata_recomputed, 1u);
+  // a removal and an insertion that cancel out are no change of the aggregate's input
+  ASSERT_TRUE(e.retract_fact("n(5)"));
+  ASSERT_TRUE(e.add_fact("n(5)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(e.stats().strata_recomputed, 0u);
+  EXPECT_EQ(rows(e, "total"), (std::vector<std::string>{"total(8)"}));
 }
 
 // The change list as text: "relation: +atom -atom" per relation, in order.

@@ -87,8 +87,8 @@ RandomProgram random_program(std::mt19937& rng) {
     auto pos = reads(level[i], false), low = reads(level[i], true);
     int n = 1 + pick(3);
     for (int k = 0; k < n; ++k) {
-      std::string a = any(pos), b = any(pos), c = any(low);
-      switch (pick(12)) {
+      std::string a = any(pos), b = any(pos), c = any(low), d = any(low);
+      switch (pick(14)) {
         case 0: rules += h + "(X, Y) :- " + a + "(X, Y).\n"; break;
         case 1: rules += h + "(X, Z) :- " + a + "(X, Y), " + b + "(Y, Z).\n"; break;
         case 2: rules += h + "(Y, X) :- " + a + "(X, Y).\n"; break;
@@ -100,6 +100,8 @@ RandomProgram random_program(std::mt19937& rng) {
         case 8: rules += h + "(X, M) :- " + a + "(_, X), M = max Y : { " + c + "(X, Y) }.\n"; break;
         case 9: rules += h + "(X, X) :- " + a + "(X, _), !" + c + "(_, X).\n"; break;
         case 10: rules += h + "(X, Z) :- " + a + "(X, Y), " + b + "(Y, Z), " + a + "(Z, _), X != Z.\n"; break;
+        case 11: rules += h + "(X, Y) :- " + a + "(X, Y), !" + c + "(X, _), !" + d + "(_, Y).\n"; break;
+        case 12: rules += h + "(X, Y) :- " + a + "(X, Z), " + b + "(Z, Y), !" + c + "(Z, Z).\n"; break;
         default: rules += h + "(X, 0) :- " + a + "(X, _), 0 = count : { " + c + "(X, Y), Y > X }.\n"; break;
       }
     }
@@ -168,7 +170,7 @@ void check_program(unsigned seed, int operations) {
 }
 
 TEST(IncrementalRandomTest, RandomStratifiedProgramsAgreeWithEvaluationFromScratch) {
-  for (unsigned seed = 1; seed <= 150; ++seed) {
+  for (unsigned seed = 1; seed <= 200; ++seed) {
     check_program(seed, 40);
     if (::testing::Test::HasFatalFailure()) return;
   }
