@@ -1,5 +1,5 @@
 // Unit tests of tuple storage: insertion, deduplication, dense ids, indexes with newest-first
-// chains, clear and filter.
+// chains, clear and filter, removal with tombstones and the removal log, revival, compaction.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -278,6 +278,120 @@ TEST(RelationTest, RandomOperationsAgreeWithAStdSet) {
     for (const auto& t : model) expected += t[1] == k;
     EXPECT_EQ(chain(r, ix, {k}).size(), expected) << k;
   }
+}
+
+TEST(RelationTest, RemovalLeavesATombstoneVisibleToOlderReaders) {
+  Relation r("edge", 2);
+  std::uint32_t ix = r.index_for({0});
+  Value a[2] = {1, 2}, b[2] = {1, 3};
+  TupleId ia, ib;
+  ASSERT_TRUE(r.insert(a, &ia));
+  ASSERT_TRUE(r.insert(b, &ib));
+  std::uint32_t before = r.log_size();
+  r.remove(ia);
+  EXPECT_EQ(r.size(), 1u);
+  EXPECT_EQ(r.id_end(), 2u);
+  EXPECT_EQ(r.removed_count(), 1u);
+  EXPECT_FALSE(r.alive(ia));
+  EXPECT_TRUE(r.alive(ib));
+  EXPECT_FALSE(r.contains(a));
+  EXPECT_EQ(r.removal_log(), (std::vector<TupleId>{ia}));
+  EXPECT_TRUE(r.removal_current(0));
+  // a reader that saw the log up to `before` still sees it; a reader of the present does not
+  EXPECT_TRUE(r.visible(ia, before));
+  EXPECT_FALSE(r.visible(ia, kLive));
+  EXPECT_FALSE(r.visible(ia, r.log_size()));
+  EXPECT_EQ(r.find_visible(a, before), ia);
+  EXPECT_EQ(r.find_visible(a, before, ia), kNoTuple);  // below an id limit only
+  // the values stay readable, the index chain keeps it, only present ones count for a key
+  EXPECT_EQ(tuple_of(r, ia), (std::vector<Value>{1, 2}));
+  Value key[1] = {1};
+  EXPECT_EQ(chain(r, ix, {1}), (std::vector<TupleId>{ib, ia}));
+  EXPECT_TRUE(r.any_with_key(ix, key));
+  r.remove(ib);
+  EXPECT_FALSE(r.any_with_key(ix, key));
+  EXPECT_TRUE(r.empty());
+}
+
+TEST(RelationTest, ReinsertedTupleGetsANewIdAndRevivedKeepsItsOwn) {
+  Relation r("edge", 2);
+  Value a[2] = {4, 5};
+  TupleId first, second;
+  ASSERT_TRUE(r.insert(a, &first));
+  r.remove(first);
+  ASSERT_TRUE(r.insert(a, &second));
+  EXPECT_NE(first, second);
+  EXPECT_EQ(r.find(a), second);
+  EXPECT_FALSE(r.insert(a));  // present once
+  EXPECT_EQ(r.size(), 1u);
+  // revival: the id comes back; its log entry is no longer current
+  Value b[2] = {6, 7};
+  TupleId ib;
+  ASSERT_TRUE(r.insert(b, &ib));
+  r.remove(ib);
+  std::uint32_t entry = r.log_size() - 1;
+  r.revive(ib);
+  EXPECT_TRUE(r.alive(ib));
+  EXPECT_EQ(r.find(b), ib);
+  EXPECT_FALSE(r.removal_current(entry));
+  EXPECT_EQ(r.size(), 2u);
+  r.remove(ib);  // removed again: the later entry is the current one
+  EXPECT_FALSE(r.removal_current(entry));
+  EXPECT_TRUE(r.removal_current(r.log_size() - 1));
+}
+
+TEST(RelationTest, CompactDropsTombstonesAndRenumbers) {
+  Relation r("edge", 2);
+  std::uint32_t ix = r.index_for({1});
+  for (Value i = 0; i < 40000; ++i) {  // across chunks
+    Value t[2] = {i, i % 7};
+    ASSERT_TRUE(r.insert(t));
+  }
+  for (TupleId id = 0; id < 40000; id += 2) r.remove(id);
+  std::uint64_t generation = r.generation();
+  std::vector<TupleId> kept;
+  r.compact(&kept);
+  EXPECT_GT(r.generation(), generation);
+  EXPECT_EQ(r.size(), 20000u);
+  EXPECT_EQ(r.id_end(), 20000u);
+  EXPECT_EQ(r.log_size(), 0u);
+  ASSERT_EQ(kept.size(), 20000u);
+  EXPECT_EQ(kept[0], 1u);
+  EXPECT_EQ(kept[19999], 39999u);
+  EXPECT_EQ(tuple_of(r, 0), (std::vector<Value>{1, 1}));
+  Value odd[2] = {39999, 39999 % 7}, even[2] = {39998, 39998 % 7};
+  EXPECT_EQ(r.find(odd), 19999u);
+  EXPECT_EQ(r.find(even), kNoTuple);
+  std::size_t n = 0;
+  for (TupleId id : chain(r, ix, {3})) {
+    EXPECT_EQ(r.tuple(id)[1], 3u);
+    EXPECT_EQ(r.tuple(id)[0] % 2, 1u);
+    ++n;
+  }
+  std::size_t want = 0;
+  for (Value i = 1; i < 40000; i += 2) want += i % 7 == 3;
+  EXPECT_EQ(n, want);
+}
+
+TEST(RelationTest, SwapContentsExchangesTuplesNotGenerations) {
+  Relation r("edge", 2);
+  r.index_for({0});
+  Value a[2] = {1, 2};
+  ASSERT_TRUE(r.insert(a));
+  r.clear();
+  ASSERT_TRUE(r.insert(a));
+  auto other = r.empty_like();
+  EXPECT_EQ(other->index_count(), 1u);
+  EXPECT_EQ(other->arity(), 2u);
+  std::uint64_t g = r.generation();
+  r.swap_contents(*other);
+  EXPECT_TRUE(r.empty());
+  EXPECT_EQ(other->size(), 1u);
+  EXPECT_TRUE(other->contains(a));
+  EXPECT_EQ(r.generation(), g);
+  Value key[1] = {1};
+  EXPECT_NE(other->lookup(0, key), kNoTuple);
+  EXPECT_EQ(r.lookup(0, key), kNoTuple);
 }
 
 }  // namespace
