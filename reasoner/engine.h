@@ -25,7 +25,9 @@ struct QueryResult {
   std::vector<std::vector<Value>> rows;  // sorted, distinct
 };
 
-/// The derived facts that one evaluation added and removed, per relation.
+/// The facts that one evaluation added and removed, per relation (in declaration order, each list
+/// sorted): input facts asserted or retracted since the previous evaluation and the derived facts
+/// that changed. What cancels out (asserted and retracted, removed and derived again) is not in it.
 struct Changes {
   struct Entry {
     std::string relation;
@@ -57,7 +59,8 @@ class Engine {
   /// Where .input reads NAME.facts (-F) and .output writes NAME.csv (-D; "-" for stdout).
   void set_fact_dir(const std::string& dir);
   void set_output_dir(const std::string& dir);
-  /// Records the height of each derived tuple so explain() can find the shortest derivation.
+  /// Kept for callers that ask for explanations: heights of derived tuples (which explain() uses
+  /// to find a shortest derivation) are always recorded, since incremental updates need them.
   void set_provenance(bool on);
   /// Whether to warn (unused relations, variables used once). On by default.
   void set_warnings(bool on);
@@ -65,8 +68,9 @@ class Engine {
   /// Analyses the loaded program and reads its .input files. Called by evaluate() if needed.
   bool prepare();
   /// Brings every derived relation up to date with the facts: from scratch the first time, then
-  /// incrementally (semi-naive continuation after insertions; affected strata recomputed after
-  /// retractions or where negation and aggregates see a change).
+  /// incrementally, at a cost that follows the change (semi-naive continuation after insertions;
+  /// removal of what lost its support after retractions, within the stratum; strata whose
+  /// aggregates read a changed relation are recomputed and their difference applied).
   bool evaluate();
   /// Runs every .output and .printsize directive. `out` receives standard-output results.
   bool write_outputs(std::ostream& out);
@@ -84,7 +88,7 @@ class Engine {
   bool retract_fact(const std::string& atom_text);
   bool retract_fact(const std::string& relation, const std::vector<std::string>& fields);
 
-  /// The derived facts changed by the last evaluate() (only tracked after set_track_changes).
+  /// The facts changed by the last evaluate() (only tracked after set_track_changes).
   void set_track_changes(bool on);
   const Changes& last_changes() const;
 
