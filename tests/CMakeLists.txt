@@ -76,6 +76,11 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/differential/random_programs.py)
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/differential/random_programs.py
                      --restock $<TARGET_FILE:restock> --clingo ${CLINGO} --seeds 1-20000 --time-budget 60)
     set_tests_properties(differential.clingo PROPERTIES TIMEOUT 300)
+    # The same programs updated in the REPL: relations and change lists after each assert and retract.
+    add_test(NAME differential.clingo_updates
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/differential/random_programs.py
+                     --restock $<TARGET_FILE:restock> --clingo ${CLINGO} --seeds 1-20000 --updates 8 --time-budget 45)
+    set_tests_properties(differential.clingo_updates PROPERTIES TIMEOUT 300)
   else()
     message(WARNING "clingo not found: the differential test is skipped (Debian package gringo)")
   endif()

@@ -470,6 +470,143 @@ def run_restock(prog: Program, workdir: str, restock: str, timeout: float) -> Re
     return res
 
 
+# ---------------------------------------------------------------------------
+# Incremental updates (--updates N): the same programs, then N random asserts and retracts of
+# input facts in restock's REPL. After each one the REPL's relations must be clingo's answer for
+# the program with the facts as they are then, and its change list exactly the difference.
+# ---------------------------------------------------------------------------
+
+REPL_ATOM_RE = re.compile(r"^([a-z][A-Za-z0-9_]*)\((.*)\)$")
+
+
+def parse_repl_atom(text: str):
+    m = REPL_ATOM_RE.match(text.strip())
+    if not m:
+        return None
+    args = m.group(2)
+    return m.group(1), tuple(norm_value(a) for a in args.split(",")) if args.strip() else ()
+
+
+def update_ops(prog: Program, rng: random.Random, n: int) -> List[tuple]:
+    """n random updates, as ('assert' | 'retract', relation, tuple): asserts of random tuples into
+    relations that take input facts (EDB ones, and IDB ones that have facts), retracts of current
+    input facts."""
+    values = [v for ts in prog.facts.values() for t in ts for v in t] or [0, 5]
+    lo, hi = min(values), max(values)
+    facts = {name: set(ts) for name, ts in prog.facts.items()}
+    inputs = [r for r in prog.rels if r.edb or r.name in prog.facts]
+    ops = []
+    for _ in range(n):
+        current = sorted((name, t) for name, ts in facts.items() for t in ts)
+        if current and rng.random() < 0.45:
+            name, t = rng.choice(current)
+            facts[name].discard(t)
+            ops.append(("retract", name, t))
+        else:
+            r = rng.choice(inputs)
+            t = tuple(rng.randint(lo, hi) for _ in range(r.arity))
+            facts.setdefault(r.name, set()).add(t)
+            ops.append(("assert", r.name, t))
+    return ops
+
+
+def repl_blocks(stdout: str) -> List[Tuple[str, List[str]]]:
+    """The REPL's output as (command, lines of its answer), one per '?- ' prompt."""
+    blocks: List[Tuple[str, List[str]]] = []
+    for line in stdout.splitlines():
+        if line.startswith("?- "):
+            blocks.append((line[3:].strip(), []))
+        elif blocks:
+            blocks[-1][1].append(line)
+    return blocks
+
+
+def check_updates(prog: Program, args, workdir: str) -> "Optional[Outcome]":
+    """None if every update agrees; else the failure."""
+    rng = random.Random(prog.seed * 7919 + 17)
+    ops = update_ops(prog, rng, args.updates)
+    idbs = [r.name for r in prog.idbs()]
+    script = [":facts %s" % r for r in idbs]
+    for op, name, t in ops:
+        script.append(":%s %s(%s)." % (op, name, ", ".join(str(v) for v in t)))
+        script.extend(":facts %s" % r for r in idbs)
+    path = os.path.join(workdir, "prog.dl")
+    with open(path, "w") as f:
+        f.write(render(prog, "dl"))
+    try:
+        p = subprocess.run([args.restock, "repl", path], input="\n".join(script) + "\n", capture_output=True,
+                           text=True, timeout=args.timeout * (1 + len(ops)), cwd=workdir)
+    except subprocess.TimeoutExpired:
+        return Outcome(prog.seed, "timeout", "restock repl timed out")
+    if p.returncode != 0:
+        return Outcome(prog.seed, "crash", "restock repl exited with status %d; stderr:\n%s"
+                       % (p.returncode, p.stderr[-4000:]))
+    errors = [l for l in p.stderr.splitlines() if ": error:" in l or l.startswith("error:")]
+    if errors:
+        return Outcome(prog.seed, "crash", "restock repl reported errors:\n" + "\n".join(errors[:10]))
+    blocks = repl_blocks(p.stdout)
+    if len(blocks) != len(script):
+        return Outcome(prog.seed, "output", "expected %d REPL answers, got %d" % (len(script), len(blocks)))
+
+    state = prog.copy()
+    facts = {name: set(ts) for name, ts in prog.facts.items()}
+    history: List[str] = []
+    previous = None  # every relation's tuples at the previous step
+    b = 0
+    for step in range(len(ops) + 1):
+        change_lines = None
+        if step > 0:
+            op, name, t = ops[step - 1]
+            history.append(("+" if op == "assert" else "-") + "%s(%s)" % (name, ",".join(str(v) for v in t)))
+            if op == "assert":
+                facts.setdefault(name, set()).add(t)
+            else:
+                facts[name].discard(t)
+            change_lines = blocks[b][1]
+            b += 1
+        state.facts = {name: sorted(ts) for name, ts in facts.items()}
+        try:
+            expected = run_clingo(state, workdir, args.clingo, args.timeout)
+        except EngineError as e:
+            return Outcome(prog.seed, e.kind, e.message)
+        got: Result = {}
+        for r in idbs:
+            rows = set()
+            for line in blocks[b][1]:
+                atom = parse_repl_atom(line.rstrip(".")) if line.endswith(").") else None
+                if atom:
+                    rows.add(atom[1])
+            got[r] = rows
+            b += 1
+        where = "after updates %s" % " ".join(history) if history else "before any update"
+        diffs = compare(state, expected, got)
+        if diffs:
+            return Outcome(prog.seed, "mismatch", where, diffs)
+        full = dict(expected)
+        for r in prog.rels:
+            if r.edb:
+                full[r.name] = set(facts.get(r.name, ()))
+        if change_lines is not None:
+            added, removed = set(), set()
+            for line in change_lines[1:]:
+                if line == "no fact changed":
+                    continue
+                sign, _, text = line.partition(" ")
+                atom = parse_repl_atom(text)
+                if sign not in ("+", "-") or atom is None:
+                    return Outcome(prog.seed, "output", "%s: unexpected change line %r" % (where, line))
+                (added if sign == "+" else removed).add(atom)
+            want_added = {(n, t) for n, ts in full.items() for t in ts - previous.get(n, set())}
+            want_removed = {(n, t) for n, ts in previous.items() for t in ts - full.get(n, set())}
+            if added != want_added or removed != want_removed:
+                fmt = lambda xs: " ".join(sorted("%s(%s)" % (n, ",".join(map(str, t))) for n, t in xs)) or "-"
+                return Outcome(prog.seed, "mismatch", where, [
+                    "change list: + %s; - %s" % (fmt(added), fmt(removed)),
+                    "expected:    + %s; - %s" % (fmt(want_added), fmt(want_removed))])
+        previous = full
+    return None
+
+
 @dataclass
 class Outcome:
     seed: int
@@ -512,6 +649,10 @@ def check(prog: Program, args) -> Outcome:
         diffs = compare(prog, expected, got)
         if diffs:
             return Outcome(prog.seed, "mismatch", "", diffs)
+        if args.updates:
+            failed = check_updates(prog, args, workdir)
+            if failed:
+                return failed
         return Outcome(prog.seed, "pass", "%d tuples" % sum(len(v) for v in expected.values()))
     finally:
         shutil.rmtree(workdir, ignore_errors=True)
@@ -669,6 +810,9 @@ def main(argv=None) -> int:
     ap.add_argument("--large", action="store_true",
                     help="bigger programs (values 0..19, up to 80 facts per relation, up to 10 IDB "
                          "relations); a different program per seed")
+    ap.add_argument("--updates", type=int, default=0, metavar="N",
+                    help="then N random asserts and retracts in restock's REPL, each checked against "
+                         "clingo (relations and change list); default 0")
     ap.add_argument("-v", "--verbose", action="store_true", help="print every seed's outcome")
     args = ap.parse_args(argv)
 
