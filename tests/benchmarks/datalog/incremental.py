@@ -25,7 +25,8 @@ PROJECT_ROOT = SCRIPT_DIR.parent.parent.parent
 
 # tc over a random graph: rand-N-M is M distinct random edges over N nodes, seed 42, no self
 # loops (the shared gen_graphs.py's generator). rand-300-1000 derives 82,638 tc tuples,
-# rand-1k-5k 986,046.
+# rand-1k-5k 986,046. chain-N is the path 0 -> 1 -> ... -> N-1: there retracting an edge removes
+# many paths, and a new edge backwards makes a cycle of many more (the cost per changed fact).
 TC = """.decl edge(x:number, y:number)
 .input edge
 .decl tc(x:number, y:number)
@@ -49,7 +50,7 @@ reach_count(x, n) :- node(x), n = count : { tc(x, _) }.
 """
 
 PROGRAMS = {"tc": TC, "reach": REACH}
-DEFAULT_CASES = "tc:rand-300-1000,reach:rand-300-1000,tc:rand-1k-5k"
+DEFAULT_CASES = "tc:rand-300-1000,reach:rand-300-1000,tc:rand-1k-5k,tc:chain-200"
 
 
 def rand_graph(n, m, seed=42):
@@ -67,14 +68,21 @@ def rand_graph(n, m, seed=42):
 
 
 def parse_instance(name):
-    parts = name.split("-")
-    if len(parts) != 3 or parts[0] != "rand":
-        raise ValueError(f"unknown instance '{name}' (expected rand-N-M, e.g. rand-300-1000)")
+    """(nodes, edge list) of rand-N-M or chain-N."""
 
     def num(s):
         return int(s[:-1]) * 1000 if s.endswith("k") else int(s)
 
-    return num(parts[1]), num(parts[2])
+    parts = name.split("-")
+    try:
+        if len(parts) == 3 and parts[0] == "rand":
+            return num(parts[1]), lambda: rand_graph(num(parts[1]), num(parts[2]))
+        if len(parts) == 2 and parts[0] == "chain":
+            n = num(parts[1])
+            return n, lambda: [(i, i + 1) for i in range(n - 1)]
+    except ValueError:
+        pass
+    raise ValueError(f"unknown instance '{name}' (expected rand-N-M or chain-N, e.g. rand-300-1000)")
 
 
 def prepare(work, program, instance):
@@ -85,7 +93,7 @@ def prepare(work, program, instance):
         d.mkdir(parents=True, exist_ok=True)
         tmp = d / "edge.facts.tmp"
         with open(tmp, "w") as f:
-            f.writelines(f"{x}\t{y}\n" for x, y in rand_graph(nodes, edges))
+            f.writelines(f"{x}\t{y}\n" for x, y in edges())
         os.replace(tmp, facts)
     dl = work / f"{program}.dl"
     dl.write_text(PROGRAMS[program])
@@ -160,22 +168,28 @@ def main():
             ch = [s[1] for s in r[kind]]
             med = statistics.median(ms)
             quiet = [s[0] for s in r[kind] if s[1] <= 1]
+            # In proportion to what changes: time per changed fact, over the updates that change many.
+            per_fact = [s[0] * 1000 / s[1] for s in r[kind] if s[1] >= 10]
             rows.append({
                 "case": case, "tuples": r["tuples"], "op": kind, "n": len(ms), "median_ms": med,
                 "p95_ms": percentile(ms, 95), "max_ms": max(ms), "changes": statistics.median(ch),
                 "quiet_median_ms": statistics.median(quiet) if quiet else None, "quiet_n": len(quiet),
+                "us_per_fact": statistics.median(per_fact) if per_fact else None, "many_n": len(per_fact),
+                "max_changes": max(ch),
                 "scratch_ms": scratch, "ratio": scratch / med if med > 0 else float("inf"),
                 "agrees": r["agrees"],
             })
 
-    head = ["case", "tuples", "update", "n", "median", "p95", "max", "median facts changed",
-            "median, input fact only", "from scratch", "scratch / median"]
+    head = ["case", "tuples", "update", "n", "median", "p95", "max", "facts changed (median, max)",
+            "median, the fact alone changed (n)", "per fact changed, >= 10 changed (n)", "from scratch",
+            "scratch / median"]
     table = []
     for x in rows:
         quiet = f"{fmt_ms(x['quiet_median_ms'])} ({x['quiet_n']})" if x["quiet_median_ms"] is not None else "-"
+        many = f"{x['us_per_fact']:.1f} us ({x['many_n']})" if x["us_per_fact"] is not None else "-"
         table.append([x["case"], f"{x['tuples']:,}", x["op"], str(x["n"]), fmt_ms(x["median_ms"]),
-                      fmt_ms(x["p95_ms"]), fmt_ms(x["max_ms"]), f"{x['changes']:g}", quiet,
-                      fmt_ms(x["scratch_ms"]), f"{x['ratio']:,.0f}x"])
+                      fmt_ms(x["p95_ms"]), fmt_ms(x["max_ms"]), f"{x['changes']:g}, {x['max_changes']}", quiet,
+                      many, fmt_ms(x["scratch_ms"]), f"{x['ratio']:,.0f}x"])
     if args.markdown:
         print("| " + " | ".join(head) + " |")
         print("|" + "---|" * len(head))
