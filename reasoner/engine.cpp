@@ -26,14 +26,14 @@ struct Watermark {
 };
 
 struct RelationState {
-  std::unique_ptr<Relation> data;     // every tuple: input facts and derived ones
-  std::unique_ptr<Relation> base;     // input facts, for relations that also have rules
+  std::unique_ptr<Relation> data;  // every tuple: input facts and derived ones
+  std::unique_ptr<Relation> base;  // input facts, for relations that also have rules
   // Per tuple of data, for relations with rules: 0 for an input fact, else one more than the
   // highest tuple of the same stratum in a derivation of it. Each tuple has a derivation whose
   // same-stratum tuples are all lower, so heights order the recursion: an update checks a
   // tuple's remaining support only among lower tuples, and explanations find the shortest.
   std::vector<std::uint32_t> height;
-  std::string input_origin;       // where its input facts came from (for explanations)
+  std::string input_origin;        // where its input facts came from (for explanations)
   std::vector<TupleId> retracted;  // ids in data of input facts retracted since the last evaluate()
   // The relation as the last evaluate() left it, for the change list: ids below mark_end and
   // mark_log entries of the removal log.
@@ -55,8 +55,8 @@ struct NegationVariant {
 struct RuleVariants {
   std::uint32_t clause;
   std::vector<NegationVariant> negations;
-  std::vector<Plan> variants;  // one per positive atom (that atom's delta first); or one, if none
-  bool constant = false;       // no positive atoms: runs once per recomputation
+  std::vector<Plan> variants;      // one per positive atom (that atom's delta first); or one, if none
+  bool constant = false;           // no positive atoms: runs once per recomputation
   std::vector<char> same_stratum;  // per positive atom: its relation is in the head's stratum
   Plan check;                      // whether a given head tuple has a derivation by this rule
   std::vector<std::pair<std::uint32_t, std::uint32_t>> check_slots;  // slot <- head column
@@ -623,8 +623,7 @@ void Engine::Impl::remove_unsupported(std::size_t index, std::map<std::uint32_t,
     const auto& log = rel.removal_log();
     // Not the younger ones (it never saw them), nor those present again (derived anew).
     for (std::uint32_t i = w.log; i < log.size(); ++i)
-      if (log[i] < w.seen && rel.removal_current(i) && !rel.contains(rel.tuple(log[i])))
-        removed[r].push_back(log[i]);
+      if (log[i] < w.seen && rel.removal_current(i) && !rel.contains(rel.tuple(log[i]))) removed[r].push_back(log[i]);
   }
   for (std::uint32_t r : s.relations) {
     if (!from.count(r)) from[r] = rels[r].data->log_size();
@@ -661,7 +660,8 @@ void Engine::Impl::remove_unsupported(std::size_t index, std::map<std::uint32_t,
       if (it == gained.end() || it->second.empty()) continue;
       const Plan& p = nv.lose;
       ranges.clear();
-      for (std::uint32_t a : p.atom_relations) ranges.push_back({0, rels[a].data->id_end(), from.count(a) ? from[a] : kLive});
+      for (std::uint32_t a : p.atom_relations)
+        ranges.push_back({0, rels[a].data->id_end(), from.count(a) ? from[a] : kLive});
       ranges[static_cast<std::size_t>(p.delta_atom)] = {0, kNoTuple, kLive, &it->second};
       AffectedSink sink(*rels[p.head_relation].data, p, kLive, affected[p.head_relation]);
       executor->run(p, ranges, sink);

@@ -314,7 +314,8 @@ void PlanCompiler::schedule(const std::vector<Literal>& body, Scope& scope, std:
         if (e.kind == Expr::Kind::Variable && !scope.bound.count(e.text)) ++free_columns;
       if (free_columns == 0) score += 1000;
       score *= 2;
-      if (!later_ || std::find(later_->begin(), later_->end(), analysis_.relation_index.at(a.relation)) == later_->end())
+      if (!later_ ||
+          std::find(later_->begin(), later_->end(), analysis_.relation_index.at(a.relation)) == later_->end())
         ++score;
       if (number_atoms && atom_pos[i] == delta_atom) score += 1000000;
       if (score > best_score) {

@@ -117,7 +117,7 @@ class PlanCompiler {
   const Analysis& analysis_;
   std::vector<Relation*> relations_;
   SymbolTable& symbols_;
-  bool existence_checks_ = false;  // compile_rule: atoms binding nothing stop at their first match
+  bool existence_checks_ = false;                      // compile_rule: atoms binding nothing stop at their first match
   const std::vector<std::uint32_t>* later_ = nullptr;  // compile_check: relations placed last on ties
 };
 

@@ -134,8 +134,8 @@ class Relation {
   std::string name_;
   std::uint32_t arity_;
   std::uint32_t width_;  // max(arity, 1)
-  TupleId size_ = 0;  // ids handed out
-  TupleId live_ = 0;  // of those, not removed
+  TupleId size_ = 0;     // ids handed out
+  TupleId live_ = 0;     // of those, not removed
   std::vector<std::unique_ptr<Value[]>> chunks_;
   std::vector<std::uint32_t> death_;  // per id: its position in removed_, or kLive; empty: none removed
   std::vector<TupleId> removed_;

@@ -213,7 +213,8 @@ TEST(IncrementalRandomTest, TransitiveClosureOverCyclicGraphs) {
       Engine fresh;
       fresh.set_warnings(false);
       ASSERT_TRUE(fresh.load_string(program, "tc.dl"));
-      for (auto [x, y] : edges) ASSERT_TRUE(fresh.add_fact("edge(" + std::to_string(x) + ", " + std::to_string(y) + ")"));
+      for (auto [x, y] : edges)
+        ASSERT_TRUE(fresh.add_fact("edge(" + std::to_string(x) + ", " + std::to_string(y) + ")"));
       ASSERT_TRUE(fresh.evaluate());
       Snapshot got = snapshot(inc), want = snapshot(fresh);
       ASSERT_EQ(got, want) << "after" << history << "\n" << difference(got, want);
@@ -238,7 +239,8 @@ TEST(IncrementalRandomTest, CompactionAfterManyRemovalsKeepsResultsRight) {
   ASSERT_TRUE(inc.load_string(program, "tc.dl"));
   ASSERT_TRUE(inc.evaluate());
   // A chain of 120 nodes (7,140 paths), cut in the middle and joined again, many times.
-  for (int i = 0; i + 1 < 120; ++i) ASSERT_TRUE(inc.add_fact("edge(" + std::to_string(i) + ", " + std::to_string(i + 1) + ")"));
+  for (int i = 0; i + 1 < 120; ++i)
+    ASSERT_TRUE(inc.add_fact("edge(" + std::to_string(i) + ", " + std::to_string(i + 1) + ")"));
   ASSERT_TRUE(inc.evaluate());
   ASSERT_EQ(inc.relation("path")->size(), 7140u);
   for (int round = 0; round < 6; ++round) {

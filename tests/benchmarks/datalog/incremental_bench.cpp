@@ -24,9 +24,7 @@ namespace {
 using restock::reasoner::Engine;
 using Clock = std::chrono::steady_clock;
 
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 bool load(Engine& e, const std::string& program, const std::string& facts) {
   e.set_warnings(false);
@@ -135,7 +133,8 @@ int main(int argc, char** argv) {
     inserts.push_back(timed(true, old_edge));
     std::pair<int, int> fresh;
     do {
-      fresh = {static_cast<int>(rng() % static_cast<unsigned>(nodes)), static_cast<int>(rng() % static_cast<unsigned>(nodes))};
+      fresh = {static_cast<int>(rng() % static_cast<unsigned>(nodes)),
+               static_cast<int>(rng() % static_cast<unsigned>(nodes))};
     } while (fresh.first == fresh.second || edges.count(fresh));
     inserts.push_back(timed(true, fresh));
     retracts.push_back(timed(false, fresh));
