@@ -1,6 +1,9 @@
 // `restock plan DOMAIN PROBLEM [--time-limit SECONDS] [--out PLANFILE]`: the temporal planner.
 // The plan goes to standard output in the IPC format; statistics and progress to standard error.
+#include <algorithm>
+#include <cmath>
 #include <csignal>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -10,6 +13,7 @@
 
 #include "planner/ground/grounder.h"
 #include "planner/kb_problem.h"
+#include "planner/store_bound.h"
 #include "planner/pddl/parser.h"
 #include "planner/plan.h"
 #include "planner/solve.h"
@@ -49,10 +53,26 @@ int report_solution(const planner::Solution& s, double time_limit, bool quiet) {
   }
   switch (s.outcome) {
     case planner::SearchOutcome::Solved: break;
-    case planner::SearchOutcome::TimedOut:
-      std::cerr << fmt::format("restock plan: time-out after {:g} s: no plan found{}\n", time_limit,
+    case planner::SearchOutcome::TimedOut: {
+      std::cerr << fmt::format("restock plan: time-out after {:g} s of CPU: no plan found{}\n", time_limit,
                                s.never_apply.empty() ? "" : " (the actions above never apply)");
+      // What was reached, and a limit that would likely do: the agenda's pace over what is left.
+      double suggest = 3 * time_limit;
+      const auto& st = s.search;
+      if (st.agenda_parts > 0) {
+        std::cerr << fmt::format("restock plan: reached: the goal agenda had planned {} of {} parts ({} states expanded)\n",
+                                 st.agenda_parts_planned, st.agenda_parts, st.expanded);
+        if (st.agenda_parts_planned > 0)
+          suggest = std::max(suggest, 1.5 * time_limit * static_cast<double>(st.agenda_parts) /
+                                          static_cast<double>(st.agenda_parts_planned));
+      } else {
+        std::cerr << fmt::format("restock plan: reached: {} states expanded, {} evaluated (grounding {:.2f} s)\n",
+                                 st.expanded, st.evaluated, s.grounding.seconds);
+      }
+      std::cerr << fmt::format("restock plan: try a larger --time-limit, e.g. --time-limit {:.0f}\n",
+                               std::ceil(suggest));
       return kTimeOut;
+    }
     case planner::SearchOutcome::Unsolvable:
       if (!s.unreachable_goals.empty()) {
         std::cerr << "restock plan: no plan: goals no plan can reach, even ignoring delete effects:\n";
@@ -84,6 +104,7 @@ int run_plan(const PlanOptions& o) {
   planner::pddl::Domain domain;
   planner::pddl::Problem problem;
   bool ok;
+  double known_bound = 0;
   if (!o.query.empty()) {
     // The goals come from the knowledge base: the query's answers, with the derived facts.
     if (!o.domain.empty() || !o.problem.empty()) {
@@ -95,6 +116,7 @@ int run_plan(const PlanOptions& o) {
       std::cerr << "restock plan: unknown domain '" << o.style << "' (clean or popf-style)\n";
       return kUsageError;
     }
+    std::clock_t kb_started = std::clock();
     auto store = knowledge::Store::open(o.store.empty() ? knowledge::Store::default_location() : o.store, diag);
     std::cerr << diag.format_all();
     diag.clear();
@@ -103,6 +125,10 @@ int run_plan(const PlanOptions& o) {
     std::cerr << diag.format_all();
     diag.clear();
     if (!generated) return kInputError;
+    if (!o.quiet)
+      std::cerr << fmt::format("restock plan: knowledge base of store '{}': {} goals in {:.3f} s\n", store->name(),
+                               generated->goals.size(),
+                               static_cast<double>(std::clock() - kb_started) / CLOCKS_PER_SEC);
     for (const auto& [product, why] : generated->skipped)
       std::cerr << "restock plan: not planned: '" << product << "': " << why << "\n";
     if (!o.write_problem.empty()) {
@@ -116,6 +142,8 @@ int run_plan(const PlanOptions& o) {
     ok = planner::read_task(planner::domain_file(style),
                             o.write_problem.empty() ? "<generated problem>" : o.write_problem, &generated->pddl, domain,
                             problem, diag);
+    // Our own domain: the store's bound (what no schedule avoids) tells how good the plan is.
+    if (ok && style == planner::DomainStyle::Clean) known_bound = planner::store_makespan_bound(problem);
   } else {
     if (o.domain.empty() || o.problem.empty()) {
       std::cerr << "restock plan: give DOMAIN and PROBLEM files, or --query QUERY (see --help)\n";
@@ -127,9 +155,11 @@ int run_plan(const PlanOptions& o) {
   if (!ok) return kInputError;
   diag.clear();
   planner::SearchOptions options;
-  options.time_limit_s = o.time_limit;
+  // The limit is the whole command's: what reading (and the knowledge base) took is spent.
+  options.time_limit_s = std::max(0.01, o.time_limit - static_cast<double>(std::clock()) / CLOCKS_PER_SEC);
   options.anytime = !o.first;
   options.symmetry = !o.no_symmetry;
+  options.known_bound = known_bound;
   if (!o.quiet) options.progress = [](const std::string& line) { std::cerr << "restock plan: " << line << "\n"; };
   prepare_last_search(options);
   auto solution = planner::solve(domain, problem, options, diag);

@@ -1,4 +1,5 @@
 #include "planner/search/search.h"
+#include "planner/search/shortcut.h"
 
 #include <algorithm>
 #include <atomic>
@@ -207,6 +208,8 @@ class Searcher {
   void hash(Node& n) const;
   void progress(const char* phase, int h);
 
+  bool open_ends_fit(const Node& m, SnapRef ref) const;
+  double longest_gap(const Node& m, std::uint32_t from) const;
   bool better_step(const Node& a, const Node& b) const;
   std::optional<Node> hill_climb();
   std::optional<Node> best_first(double weight, double bound, bool greedy);
@@ -226,6 +229,7 @@ class Searcher {
   double last_progress_ = 0;
   const Frozen* frozen_ = nullptr;
   double closed_at_ = 0;
+  double best_makespan_ = 0;  // while improving: the best plan's, for progress lines
 };
 
 void Searcher::hash(Node& n) const {
@@ -513,6 +517,7 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
     if (inv.kind != Formula::Kind::True && !holds(inv, StateView{m.atoms, m.fluents, r.duration})) return std::nullopt;
   }
   if (!schedule(m, rec, fixed_time, start_time)) return std::nullopt;
+  if (!open_ends_fit(m, ref)) return std::nullopt;
   if (ref.kind == StepRecord::Kind::Start)
     std::lower_bound(m.open.begin(), m.open.end(), Running{ref.id, 0, 0, 0, 0, {}})->start_time = rec->time;
   // The state's time is its latest step (scheduling may have moved earlier steps later); the
@@ -522,6 +527,63 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
   hash(m);
   ++stats_.generated;
   return m;
+}
+
+// The longest chain of ordering gaps from step `from` to the node's newest step (-inf when the
+// newest step does not follow it; also when the chain is too long to look through).
+double Searcher::longest_gap(const Node& m, std::uint32_t from) const {
+  const double ninf = -std::numeric_limits<double>::infinity();
+  const StepRecord* newest = m.last.get();
+  if (!newest || newest->index <= from || newest->index - from > 4096) return ninf;
+  std::vector<const StepRecord*> segment;  // newest first
+  for (const StepRecord* r = newest; r && r->index >= from; r = r->prev.get()) segment.push_back(r);
+  std::vector<double> dist(newest->index - from + 1, ninf);
+  dist[0] = 0;
+  for (auto it = segment.rbegin(); it != segment.rend(); ++it) {
+    const StepRecord* r = *it;
+    if (r->index == from) continue;
+    double d = ninf;
+    for (const auto& [j, gap] : r->preds)
+      if (j >= from && dist[j - from] > ninf) d = std::max(d, dist[j - from] + gap);
+    dist[r->index - from] = d;
+  }
+  return dist.back();
+}
+
+// An open action's end comes after every step that interferes with it, and after the end of every
+// open action whose invariant it would break; it comes at most its longest duration after its
+// start. A new step that a fixed chain of gaps puts too far after that start leaves no completion
+// whatever comes later (required concurrency: a fuse mended by the light of a match must be done
+// before the match burns out), so the node is not generated, as POPF's temporal network rejects
+// it. Only chains from the start count: steps that may still move later are left to the schedule.
+bool Searcher::open_ends_fit(const Node& m, SnapRef ref) const {
+  if (m.open.empty() || ref.kind == StepRecord::Kind::Til || !m.last) return true;
+  const Snap& mine = *m.last->snap;
+  const GroundAction* started = ref.kind == StepRecord::Kind::Start ? &task_.actions[ref.id] : nullptr;
+  std::vector<AtomId> protects;
+  double started_duration = 0;
+  if (started) {
+    protects = started->invariant_atoms;
+    std::sort(protects.begin(), protects.end());
+    protects.erase(std::unique(protects.begin(), protects.end()), protects.end());
+    started_duration = m.last->duration;
+  }
+  for (const auto& a : m.open) {
+    if (started && a.action == ref.id) continue;
+    const Snap& end = task_.actions[a.action].end;
+    bool touches = intersects(mine.reads, end.writes) || intersects(mine.writes, end.reads) ||
+                   intersects(mine.writes, end.writes) || intersects(mine.fluent_reads, end.fluent_writes) ||
+                   intersects(mine.fluent_writes, end.fluent_reads) ||
+                   intersects(mine.fluent_writes, end.fluent_writes);
+    bool protected_by_it = started && intersects(protects, end.writes);
+    if (!touches && !protected_by_it) continue;
+    double gap = longest_gap(m, a.start_index);
+    if (!std::isfinite(gap)) continue;
+    double need = gap + options_.epsilon;
+    if (protected_by_it) need = std::max(need, gap + started_duration + options_.epsilon);
+    if (need > a.max_duration + 1e-9) return false;
+  }
+  return true;
 }
 
 int Searcher::evaluate(Node& n, std::vector<std::uint32_t>* helpful) {
@@ -557,11 +619,16 @@ Plan Searcher::extract(const Node& n) const {
 void Searcher::progress(const char* phase, int h) {
   if (!options_.progress) return;
   double t = elapsed();
-  if (t - last_progress_ < 2.0) return;
+  if (t - last_progress_ < 1.0) return;
   last_progress_ = t;
-  char buf[200];
-  std::snprintf(buf, sizeof buf, "%s: %.1f s, expanded %zu, evaluated %zu, h %d", phase, t, stats_.expanded,
-                stats_.evaluated, h);
+  char buf[240];
+  int n = std::snprintf(buf, sizeof buf, "%s: %.1f s, expanded %zu, evaluated %zu, h %d", phase, t, stats_.expanded,
+                        stats_.evaluated, h);
+  if (best_makespan_ > 0 && n > 0 && static_cast<std::size_t>(n) < sizeof buf) {
+    n += std::snprintf(buf + n, sizeof buf - n, ", best makespan %.3f", best_makespan_);
+    if (closed_at_ > 0 && n > 0 && static_cast<std::size_t>(n) < sizeof buf)
+      std::snprintf(buf + n, sizeof buf - n, ", gap %.1f%%", 100.0 * (best_makespan_ / closed_at_ - 1.0));
+  }
   options_.progress(buf);
 }
 
@@ -738,6 +805,7 @@ std::optional<Node> Searcher::improve(double makespan, double patience) {
   // shorter). (The heuristic stays on the layered graph: the makespan term steers this search, and
   // the plan length in layers weighed against it measured better than the temporal relaxation.)
   std::optional<Node> best;
+  best_makespan_ = makespan;
   for (double w : {3.0, 1.5, 1.0}) {
     if (timed_out_) break;
     while (!timed_out_ && makespan > closed_at_ + options_.epsilon / 2) {
@@ -746,7 +814,7 @@ std::optional<Node> Searcher::improve(double makespan, double patience) {
       auto better = best_first(w, makespan, false);
       if (!better) break;
       best = std::move(better);
-      makespan = best->makespan;
+      makespan = best_makespan_ = best->makespan;
       ++stats_.plans_found;
       if (options_.progress) {
         char buf[120];
@@ -1107,6 +1175,8 @@ std::optional<SearchResult> Agenda::run() {
       timed_out_ = true;
       return std::nullopt;
     }
+    stats_.agenda_parts = part_goals_.size();
+    stats_.agenda_parts_planned = lo;
     Searcher searcher(proj.task, sub, &frozen);
     auto found = searcher.first_plan();
     const SearchStats& st = searcher.stats();
@@ -1145,6 +1215,7 @@ std::optional<SearchResult> Agenda::run() {
                    [](const PlanStep& a, const PlanStep& b) { return a.time < b.time; });
   result.outcome = SearchOutcome::Solved;
   result.makespan = makespan;
+  stats_.agenda_parts_planned = part_goals_.size();
   result.stats = stats_;
   return result;
 }
@@ -1166,7 +1237,7 @@ double makespan_lower_bound(const GroundTask& task, double epsilon) {
 
 SearchResult search(const GroundTask& task, const SearchOptions& options) {
   const double start = cpu_seconds();
-  double bound = makespan_lower_bound(task, options.epsilon);
+  double bound = std::max(makespan_lower_bound(task, options.epsilon), options.known_bound);
   // Many independent goals: part after part first (see Agenda); the whole task's search if that fails.
   SearchStats agenda_stats;
   if (options.agenda) {
@@ -1176,7 +1247,10 @@ SearchResult search(const GroundTask& task, const SearchOptions& options) {
       agenda_stats = agenda.stats();
       if (r || agenda.timed_out()) {
         SearchResult result = r ? std::move(*r) : SearchResult{};
-        if (!r) result.outcome = SearchOutcome::TimedOut;
+        if (!r) {
+          result.outcome = SearchOutcome::TimedOut;
+          result.stats = agenda_stats;
+        }
         result.stats.search_s = cpu_seconds() - start;
         if (r) {
           result.stats.first_plan_s = result.stats.search_s;
@@ -1188,13 +1262,35 @@ SearchResult search(const GroundTask& task, const SearchOptions& options) {
             options.progress(buf);
           }
         }
+        if (r) {
+          // Parts planned alone may route an agent through a place the next part did not need.
+          ShortcutStats shortened;
+          auto out_of_time = [&] {
+            return g_stop_requested.load(std::memory_order_relaxed) ||
+                   cpu_seconds() - start > options.time_limit_s;
+          };
+          if (auto shorter = shortcut_plan(task, result.plan, options.epsilon, out_of_time, &shortened)) {
+            if (options.progress) {
+              char buf[160];
+              std::snprintf(buf, sizeof buf, "shortened: makespan %.3f after %.2f s (%zu moves merged)",
+                            shorter->makespan(), cpu_seconds() - start, shortened.merged);
+              options.progress(buf);
+            }
+            result.unshortened = std::move(result.plan);
+            result.plan = std::move(*shorter);
+            result.makespan = result.plan.makespan();
+          }
+        }
         result.makespan_bound = std::min(bound, result.makespan > 0 ? result.makespan : bound);
         // Improvement from scratch, when the task is small enough that it may beat the agenda's plan
         // (on thousands of actions it finds nothing in its patience, and the symmetries' set-up
         // alone takes long); a round gives up after twice what the agenda took.
         double left = options.time_limit_s - (cpu_seconds() - start);
+        // The gap is closed when the plan is within the epsilon separations its steps need (the
+        // bound has none): nothing shorter is worth the search.
+        const double separations = 2 * options.epsilon * static_cast<double>(result.plan.steps.size());
         if (r && options.anytime && task.actions.size() <= kImproveAfterAgendaMaxActions && left > 0 &&
-            result.makespan > result.makespan_bound + options.epsilon / 2) {
+            result.makespan > result.makespan_bound + std::max(options.epsilon / 2, separations)) {
           SearchOptions rest = options;
           rest.time_limit_s = left;
           Searcher s(task, rest);
@@ -1203,6 +1299,7 @@ SearchResult search(const GroundTask& task, const SearchOptions& options) {
           if (better) {
             result.plan = s.extract(*better);
             result.makespan = better->makespan;
+            result.unshortened.reset();
           }
           result.stats.plans_found += s.stats().plans_found;
           result.stats.expanded += s.stats().expanded;

@@ -22,6 +22,10 @@ struct SearchOptions {
   bool anytime = true;      // keep improving makespan after the first plan
   bool agenda = true;       // plan many independent goals part after part first
   bool symmetry = true;     // expand one of the successors that differ by interchangeable objects
+  // A lower bound on every plan's makespan that the caller proved for this task (e.g.
+  // store_makespan_bound); the search reports the larger of it and its own, and stops improving
+  // at it. 0: none.
+  double known_bound = 0;
   double patience_s = 0.5;  // an improvement round gives up after max(this, 16 x first-plan time)
   std::function<void(const std::string&)> progress;  // progress lines (stderr), may be empty
   // False in a process that ends after the search (restock plan, run): the search's stores are left
@@ -36,6 +40,8 @@ struct SearchStats {
   int initial_h = 0;
   std::size_t symmetric_groups = 0, symmetric_objects = 0;  // interchangeable objects found
   std::size_t symmetric_pruned = 0;                         // successors not generated for them
+  // The goal agenda (when it planned): its parts, and how many had been planned when it stopped.
+  std::size_t agenda_parts = 0, agenda_parts_planned = 0;
 };
 
 enum class SearchOutcome { Solved, Unsolvable, TimedOut };
@@ -48,6 +54,9 @@ struct SearchResult {
   double makespan_bound = 0;
   SearchStats stats;
   bool exhausted = false;  // the whole reachable space was searched (unsolvable is proven)
+  // The plan as searched, when `plan` is its shortening (search/shortcut.h): what to fall back to
+  // should the validator disagree with the shortening's own check.
+  std::optional<Plan> unshortened;
 };
 
 SearchResult search(const GroundTask& task, const SearchOptions& options);
