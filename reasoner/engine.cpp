@@ -678,7 +678,9 @@ void Engine::Impl::remove_unsupported(std::size_t index, std::map<std::uint32_t,
         if (!rs.data->alive(id)) continue;
         const Value* v = rs.data->tuple(id);
         if (rs.base->contains(v)) continue;
+        ++stats.checked;
         if (supported(index, r, v, rs.height[id], nullptr)) continue;
+        ++stats.removed;
         rs.data->remove(id);
         removed[r].push_back(id);
         any = true;
@@ -696,6 +698,7 @@ void Engine::Impl::remove_unsupported(std::size_t index, std::map<std::uint32_t,
     std::uint32_t h = 0;
     if (rs.data->alive(id) || rs.data->contains(v) || !supported(index, r, v, kLive, &h)) return;
     rs.data->revive(id);
+    ++stats.revived;
     rs.height[id] = h;
     revived[r].push_back(id);
   };
@@ -915,7 +918,7 @@ bool Engine::Impl::evaluate() {
     if (!prepare()) return false;
   }
   auto t0 = std::chrono::steady_clock::now();
-  stats.strata_evaluated = stats.strata_recomputed = stats.iterations = 0;
+  stats = {};
   for (std::size_t i = 0; i < strata.size(); ++i) evaluate_stratum(i);
   // Input facts of relations no rule reads (no stratum retracts those).
   for (auto& rs : rels) rs.retracted.clear();

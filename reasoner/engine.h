@@ -41,6 +41,9 @@ struct EvaluationStats {
   std::size_t strata_evaluated = 0;   // strata that did any work in the last evaluate()
   std::size_t strata_recomputed = 0;  // of those, evaluated from scratch
   std::size_t iterations = 0;         // semi-naive rounds
+  std::size_t checked = 0;            // derived tuples whose support was checked after a removal
+  std::size_t removed = 0;            // of those, removed for lack of support below them
+  std::size_t revived = 0;            // of those, back with another derivation
   double seconds = 0.0;
 };
 

@@ -58,7 +58,7 @@ TupleId Relation::find_visible(const Value* values, std::uint32_t from, TupleId 
     if (id == kNoTuple) return kNoTuple;
     // Removed copies stay in the set (they can still be found as of an older log position), so
     // one tuple may occur several times: at most one of them present.
-    if (id < id_limit && visible(id, from) && same_tuple(tuple(id), values)) return id;
+    if (id < id_limit && same_tuple(tuple(id), values) && visible(id, from)) return id;
     pos = (pos + 1) & mask;
   }
 }
@@ -101,7 +101,7 @@ bool Relation::insert(const Value* values, TupleId* id_out) {
   while (true) {
     TupleId id = set_[pos];
     if (id == kNoTuple) break;
-    if (alive(id) && same_tuple(tuple(id), values)) {
+    if (same_tuple(tuple(id), values) && alive(id)) {  // tombstones are rare: compare first
       if (id_out) *id_out = id;
       return false;
     }

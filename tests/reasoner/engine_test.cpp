@@ -497,6 +497,32 @@ TEST(EngineTest, InsertionOnAMonotoneProgramDoesNotRecompute) {
   EXPECT_EQ(rows(e, "path"), (std::vector<std::string>{"path(2, 3)", "path(2, 4)", "path(3, 4)"}));
 }
 
+TEST(EngineTest, RetractionChecksOnlyWhatTheRemovedFactDerived) {
+  Engine e;
+  // Two chains 0 -> ... -> 40 and 100 -> ... -> 140, and a shortcut 0 -> 20 beside the first.
+  std::string facts;
+  for (int i = 0; i < 40; ++i) facts += "edge(" + std::to_string(i) + ", " + std::to_string(i + 1) + "). ";
+  for (int i = 100; i < 140; ++i) facts += "edge(" + std::to_string(i) + ", " + std::to_string(i + 1) + "). ";
+  load(e, std::string(kTc) + facts + "edge(0, 20).\n");
+  ASSERT_EQ(e.relation("path")->size(), 2u * 820u);
+  // The shortcut derives no path that the chain does not: only path(0, 20) and what it derived
+  // in one step is checked, and all of it stays.
+  ASSERT_TRUE(e.retract_fact("edge(0, 20)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(e.relation("path")->size(), 2u * 820u);
+  EXPECT_EQ(e.stats().strata_recomputed, 0u);
+  EXPECT_GE(e.stats().checked, 1u);
+  EXPECT_LE(e.stats().checked, 25u) << "the other chain's paths were checked too";
+  // Cutting the second chain in the middle removes the 20 * 21 paths across it (100..119 to
+  // 120..140) and checks no path of the first chain.
+  ASSERT_TRUE(e.retract_fact("edge(119, 120)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(e.relation("path")->size(), 2u * 820u - 420u);
+  EXPECT_EQ(e.stats().removed, 420u);
+  EXPECT_EQ(e.stats().revived, 0u);
+  EXPECT_EQ(e.stats().checked, 420u);
+}
+
 TEST(EngineTest, InsertionIntoOneComponentLeavesTheOtherAlone) {
   Engine e;
   load(e, std::string(kTc) + ".decl f(x:number)\n.decl g(x:number)\ng(X) :- f(X).\nf(1).\nedge(1, 2).\n");
