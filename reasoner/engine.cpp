@@ -630,8 +630,9 @@ void Engine::Impl::remove_unsupported(std::size_t index, std::map<std::uint32_t,
     for (TupleId id : rels[r].retracted) affected[r].push_back(id);
   }
   std::vector<Range> ranges;
-  // Runs each rule with one atom over `delta`'s tuples: the head tuples visible to `find_from`
-  // (kLive, or the removal-log positions of `from`) go to `out`.
+  // Runs each rule with one atom over `delta`'s tuples, the other atoms over the relations as the
+  // stratum last saw them (`old_view`) or as they are; the head tuples found go to `out`: present
+  // ones, or (`find_removed`) also those removed in this update.
   auto derived_from = [&](std::map<std::uint32_t, std::vector<TupleId>>& delta, bool old_view, bool find_removed,
                           std::map<std::uint32_t, std::vector<TupleId>>& out) {
     for (auto& rv : st.rules) {
