@@ -9,6 +9,9 @@ if(REASONER_TEST_SOURCES)
   target_link_libraries(reasoner_tests PRIVATE restock_reasoner GTest::gtest GTest::gtest_main restock_warnings)
   gtest_discover_tests(reasoner_tests DISCOVERY_TIMEOUT 60)
 endif()
+# A benchmark, not a test: tests/benchmarks/datalog/incremental.py runs it.
+add_executable(incremental_bench ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/datalog/incremental_bench.cpp)
+target_link_libraries(incremental_bench PRIVATE restock_reasoner restock_warnings)
 
 file(GLOB PLANNER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/planner/*_test.cpp)
 if(PLANNER_TEST_SOURCES)
@@ -73,6 +76,11 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/differential/random_programs.py)
              COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/differential/random_programs.py
                      --restock $<TARGET_FILE:restock> --clingo ${CLINGO} --seeds 1-20000 --time-budget 60)
     set_tests_properties(differential.clingo PROPERTIES TIMEOUT 300)
+    # The same programs updated in the REPL: relations and change lists after each assert and retract.
+    add_test(NAME differential.clingo_updates
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/differential/random_programs.py
+                     --restock $<TARGET_FILE:restock> --clingo ${CLINGO} --seeds 1-20000 --updates 8 --time-budget 45)
+    set_tests_properties(differential.clingo_updates PROPERTIES TIMEOUT 300)
   else()
     message(WARNING "clingo not found: the differential test is skipped (Debian package gringo)")
   endif()

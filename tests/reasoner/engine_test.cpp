@@ -489,11 +489,38 @@ TEST(EngineTest, InsertionOnAMonotoneProgramDoesNotRecompute) {
   ASSERT_TRUE(e.evaluate());
   EXPECT_EQ(e.stats().strata_evaluated, 0u);
   EXPECT_EQ(e.stats().strata_recomputed, 0u);
-  // a retraction recomputes
+  // a retraction removes what lost its support, within the stratum: no recomputation
   ASSERT_TRUE(e.retract_fact("edge(1, 2)"));
   ASSERT_TRUE(e.evaluate());
-  EXPECT_GE(e.stats().strata_recomputed, 1u);
+  EXPECT_EQ(e.stats().strata_evaluated, 1u);
+  EXPECT_EQ(e.stats().strata_recomputed, 0u);
   EXPECT_EQ(rows(e, "path"), (std::vector<std::string>{"path(2, 3)", "path(2, 4)", "path(3, 4)"}));
+}
+
+TEST(EngineTest, RetractionChecksOnlyWhatTheRemovedFactDerived) {
+  Engine e;
+  // Two chains 0 -> ... -> 40 and 100 -> ... -> 140, and a shortcut 0 -> 20 beside the first.
+  std::string facts;
+  for (int i = 0; i < 40; ++i) facts += "edge(" + std::to_string(i) + ", " + std::to_string(i + 1) + "). ";
+  for (int i = 100; i < 140; ++i) facts += "edge(" + std::to_string(i) + ", " + std::to_string(i + 1) + "). ";
+  load(e, std::string(kTc) + facts + "edge(0, 20).\n");
+  ASSERT_EQ(e.relation("path")->size(), 2u * 820u);
+  // The shortcut derives no path that the chain does not: only path(0, 20) and what it derived
+  // in one step is checked, and all of it stays.
+  ASSERT_TRUE(e.retract_fact("edge(0, 20)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(e.relation("path")->size(), 2u * 820u);
+  EXPECT_EQ(e.stats().strata_recomputed, 0u);
+  EXPECT_GE(e.stats().checked, 1u);
+  EXPECT_LE(e.stats().checked, 25u) << "the other chain's paths were checked too";
+  // Cutting the second chain in the middle removes the 20 * 21 paths across it (100..119 to
+  // 120..140) and checks no path of the first chain.
+  ASSERT_TRUE(e.retract_fact("edge(119, 120)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(e.relation("path")->size(), 2u * 820u - 420u);
+  EXPECT_EQ(e.stats().removed, 420u);
+  EXPECT_EQ(e.stats().revived, 0u);
+  EXPECT_EQ(e.stats().checked, 420u);
 }
 
 TEST(EngineTest, InsertionIntoOneComponentLeavesTheOtherAlone) {
@@ -506,7 +533,7 @@ TEST(EngineTest, InsertionIntoOneComponentLeavesTheOtherAlone) {
   EXPECT_EQ(rows(e, "g"), (std::vector<std::string>{"g(1)", "g(2)"}));
 }
 
-TEST(EngineTest, InsertionSeenByNegationRecomputesThatStratum) {
+TEST(EngineTest, InsertionSeenByNegationUpdatesThatStratumWithoutRecomputing) {
   Engine e;
   load(e,
        ".decl n(x:number)\n.decl bad(x:number)\n.decl good(x:number)\n.decl both(x:number)\n"
@@ -516,41 +543,94 @@ TEST(EngineTest, InsertionSeenByNegationRecomputesThatStratum) {
   ASSERT_TRUE(e.evaluate());
   EXPECT_EQ(rows(e, "good"), (std::vector<std::string>{"good(1)"}));
   EXPECT_EQ(rows(e, "both"), (std::vector<std::string>{"both(2)"}));
-  EXPECT_GE(e.stats().strata_recomputed, 1u);
+  EXPECT_EQ(e.stats().strata_recomputed, 0u);
+  ASSERT_TRUE(e.retract_fact("bad(2)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(rows(e, "good"), (std::vector<std::string>{"good(1)", "good(2)"}));
+  EXPECT_TRUE(rows(e, "both").empty());
+  EXPECT_EQ(e.stats().strata_recomputed, 0u);
 }
 
-TEST(EngineTest, TrackChangesReportsAddedAndRemovedDerivedTuples) {
+TEST(EngineTest, ChangeOfAnAggregatedRelationRecomputesThatStratum) {
+  Engine e;
+  load(e, ".decl n(x:number)\n.decl total(s:number)\nn(1). n(2).\ntotal(S) :- S = sum X : { n(X) }.\n");
+  EXPECT_EQ(rows(e, "total"), (std::vector<std::string>{"total(3)"}));
+  ASSERT_TRUE(e.add_fact("n(5)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(rows(e, "total"), (std::vector<std::string>{"total(8)"}));
+  EXPECT_EQ(e.stats().strata_recomputed, 1u);
+  // a removal and an insertion that cancel out are no change of the aggregate's input
+  ASSERT_TRUE(e.retract_fact("n(5)"));
+  ASSERT_TRUE(e.add_fact("n(5)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(e.stats().strata_recomputed, 0u);
+  EXPECT_EQ(rows(e, "total"), (std::vector<std::string>{"total(8)"}));
+}
+
+// The change list as text: "relation: +atom -atom" per relation, in order.
+std::string describe_changes(Engine& e) {
+  std::string text;
+  for (const auto& entry : e.last_changes().relations) {
+    text += entry.relation + ":";
+    for (const auto& t : entry.added) text += " +" + e.format_atom(entry.relation, t);
+    for (const auto& t : entry.removed) text += " -" + e.format_atom(entry.relation, t);
+    text += "\n";
+  }
+  return text;
+}
+
+TEST(EngineTest, TrackChangesReportsAddedAndRemovedTuples) {
   Engine e;
   e.set_track_changes(true);
   load(e, std::string(kTc) + "edge(1, 2).\n");
-  ASSERT_EQ(e.last_changes().relations.size(), 1u);
-  EXPECT_EQ(e.last_changes().relations[0].relation, "path");
-  EXPECT_EQ(e.last_changes().relations[0].added.size(), 1u);
+  // the first evaluation: what the program's facts derive
+  EXPECT_EQ(describe_changes(e), "path: +path(1, 2)\n");
 
+  // the asserted input fact is in the list, and what it derives
   ASSERT_TRUE(e.add_fact("edge(2, 3)"));
   ASSERT_TRUE(e.evaluate());
-  const Changes& c = e.last_changes();
-  ASSERT_EQ(c.relations.size(), 1u);  // input relations are not reported
-  EXPECT_EQ(c.relations[0].relation, "path");
-  std::vector<std::string> added;
-  for (const auto& t : c.relations[0].added) added.push_back(e.format_atom("path", t));
-  EXPECT_EQ(added, (std::vector<std::string>{"path(1, 3)", "path(2, 3)"}));
-  EXPECT_TRUE(c.relations[0].removed.empty());
+  EXPECT_EQ(describe_changes(e), "edge: +edge(2, 3)\npath: +path(1, 3) +path(2, 3)\n");
 
   ASSERT_TRUE(e.retract_fact("edge(1, 2)"));
   ASSERT_TRUE(e.evaluate());
-  const Changes& r = e.last_changes();
-  ASSERT_EQ(r.relations.size(), 1u);
-  std::vector<std::string> removed;
-  for (const auto& t : r.relations[0].removed) removed.push_back(e.format_atom("path", t));
-  EXPECT_EQ(removed, (std::vector<std::string>{"path(1, 2)", "path(1, 3)"}));
-  EXPECT_TRUE(r.relations[0].added.empty());
+  EXPECT_EQ(describe_changes(e), "edge: -edge(1, 2)\npath: -path(1, 2) -path(1, 3)\n");
 
   // a change that cancels out reports nothing
   ASSERT_TRUE(e.add_fact("edge(9, 9)"));
   ASSERT_TRUE(e.retract_fact("edge(9, 9)"));
   ASSERT_TRUE(e.evaluate());
-  EXPECT_TRUE(e.last_changes().empty());
+  EXPECT_TRUE(e.last_changes().empty()) << describe_changes(e);
+  // so does asserting a fact that holds already, and retracting and asserting one
+  ASSERT_TRUE(e.add_fact("edge(2, 3)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_TRUE(e.last_changes().empty()) << describe_changes(e);
+  ASSERT_TRUE(e.retract_fact("edge(2, 3)"));
+  ASSERT_TRUE(e.add_fact("edge(2, 3)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_TRUE(e.last_changes().empty()) << describe_changes(e);
+}
+
+TEST(EngineTest, TrackChangesShowsTheInputFactOfARelationWithRulesBothWays) {
+  Engine e;
+  e.set_track_changes(true);
+  load(e, ".decl p0(x:number)\n.decl p1(x:number)\n.decl q(x:number)\np0(X) :- q(X).\np1(X) :- p0(X).\n");
+  ASSERT_TRUE(e.add_fact("p0(7)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(describe_changes(e), "p0: +p0(7)\np1: +p1(7)\n");
+  ASSERT_TRUE(e.retract_fact("p0(7)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(describe_changes(e), "p0: -p0(7)\np1: -p1(7)\n");
+  // an input fact that rules also derive: retracting it changes nothing
+  ASSERT_TRUE(e.add_fact("q(3)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(describe_changes(e), "p0: +p0(3)\np1: +p1(3)\nq: +q(3)\n");  // in declaration order
+  ASSERT_TRUE(e.add_fact("p0(3)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_TRUE(e.last_changes().empty()) << describe_changes(e);
+  ASSERT_TRUE(e.retract_fact("p0(3)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_TRUE(e.last_changes().empty()) << describe_changes(e);
+  EXPECT_EQ(e.holds("p1(3)"), std::optional<bool>(true));
 }
 
 TEST(EngineTest, TrackChangesAcrossStrataWithNegation) {
@@ -562,13 +642,7 @@ TEST(EngineTest, TrackChangesAcrossStrataWithNegation) {
   ASSERT_TRUE(e.add_fact("bad(1)"));
   ASSERT_TRUE(e.add_fact("n(3)"));
   ASSERT_TRUE(e.evaluate());
-  ASSERT_EQ(e.last_changes().relations.size(), 1u);
-  const auto& entry = e.last_changes().relations[0];
-  EXPECT_EQ(entry.relation, "good");
-  ASSERT_EQ(entry.added.size(), 1u);
-  EXPECT_EQ(e.format_atom("good", entry.added[0]), "good(3)");
-  ASSERT_EQ(entry.removed.size(), 1u);
-  EXPECT_EQ(e.format_atom("good", entry.removed[0]), "good(1)");
+  EXPECT_EQ(describe_changes(e), "n: +n(3)\nbad: +bad(1)\ngood: +good(3) -good(1)\n");
 }
 
 TEST(EngineTest, LoadingMoreRulesAfterEvaluationKeepsAddedFacts) {
@@ -990,20 +1064,11 @@ TEST(EngineTest, ExplainDoesNotReportSpuriousChanges) {
   ASSERT_TRUE(e.add_fact("edge(3, 4)"));
   ASSERT_TRUE(e.evaluate());
   ASSERT_FALSE(e.last_changes().empty());
-  auto describe = [&]() {
-    std::string text;
-    for (const auto& entry : e.last_changes().relations) {
-      text += entry.relation + ":";
-      for (const auto& t : entry.added) text += " +" + e.format_atom(entry.relation, t);
-      for (const auto& t : entry.removed) text += " -" + e.format_atom(entry.relation, t);
-      text += "\n";
-    }
-    return text;
-  };
+  auto describe = [&]() { return describe_changes(e); };
   // Explaining changes no fact: the changes of the user's last evaluate() stay as they were
   // (explain's own re-evaluation with provenance adds nothing to them).
   std::string before = describe();
-  EXPECT_EQ(before, "path: +path(1, 4) +path(2, 4) +path(3, 4)\n");
+  EXPECT_EQ(before, "edge: +edge(3, 4)\npath: +path(1, 4) +path(2, 4) +path(3, 4)\n");
   ASSERT_TRUE(e.explain("path(1, 4)"));
   EXPECT_EQ(describe(), before);
   ASSERT_TRUE(e.evaluate());
