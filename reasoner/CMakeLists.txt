@@ -1,6 +1,7 @@
 add_library(restock_reasoner
   analysis.cpp
   ast.cpp
+  components.cpp
   diagnostics.cpp
   engine.cpp
   parser.cpp

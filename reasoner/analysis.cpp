@@ -8,6 +8,7 @@
 #include <optional>
 #include <set>
 
+#include "reasoner/components.h"
 #include "reasoner/regex.h"
 
 namespace restock::reasoner {
@@ -131,8 +132,9 @@ bool is_arithmetic(Functor f) {
     case Functor::Mod:
     case Functor::Pow:
     case Functor::Min:
-    case Functor::Max: return true;
-    default: return false;
+    case Functor::Max:
+    case Functor::Range: return true;
+    default: return is_math_functor(f);
   }
 }
 
@@ -329,6 +331,8 @@ class ClauseTyper {
           case Functor::ToNumber: return BaseType::Number;
           case Functor::ToFloat: return BaseType::Float;
           case Functor::ToUnsigned: return BaseType::Unsigned;
+          case Functor::Ord:
+          case Functor::Autoinc: return BaseType::Number;
           default:
             for (const auto& arg : e.args)
               if (auto t = infer(arg)) return t;
@@ -467,6 +471,14 @@ class ClauseTyper {
         e.operand_type = at;
         return check(e.args[0], at, "the argument of " + name);
       }
+      case Functor::Ord: {
+        if (t != BaseType::Number) return mismatch("the result of 'ord' (a number)");
+        e.operand_type = infer(e.args[0]).value_or(BaseType::Number);
+        return check(e.args[0], e.operand_type, "the argument of 'ord'");
+      }
+      case Functor::Autoinc:
+        if (t != BaseType::Number) return mismatch("the result of 'autoinc' (a number)");
+        return ok;
       default: return ok;
     }
   }
@@ -934,9 +946,37 @@ void collect_variables(const Expr& e, std::vector<std::string>& out) {
     if (std::find(out.begin(), out.end(), v->text) == out.end()) out.push_back(v->text);
 }
 
+/// `range(...)` stands only as one side of an equality in a body (`X = range(1, 10)`): it gives one
+/// binding per value, which no other place can take.
+void check_range_placement(const Expr& e, bool allowed, Diagnostics& diag) {
+  if (e.kind == Expr::Kind::Call && e.functor == Functor::Range && !allowed)
+    diag.error(e.location, "'range' can only be one side of an equality in a rule body, as in X = range(0, 10)");
+  for (const auto& a : e.args) check_range_placement(a, false, diag);
+  if (e.kind == Expr::Kind::Aggregate) {
+    if (e.aggregate->target) check_range_placement(*e.aggregate->target, false, diag);
+    for (const auto& l : e.aggregate->body) {
+      for (const auto& x : l.atom.args) check_range_placement(x, false, diag);
+      bool eq = l.kind == Literal::Kind::Constraint && l.op == CompareOp::Eq;
+      check_range_placement(l.lhs, eq, diag);
+      check_range_placement(l.rhs, eq, diag);
+    }
+  }
+}
+
+void check_range_placement(const Clause& c, Diagnostics& diag) {
+  for (const auto& x : c.head.args) check_range_placement(x, false, diag);
+  for (const auto& l : c.body) {
+    for (const auto& x : l.atom.args) check_range_placement(x, false, diag);
+    bool eq = l.kind == Literal::Kind::Constraint && l.op == CompareOp::Eq;
+    check_range_placement(l.lhs, eq, diag);
+    check_range_placement(l.rhs, eq, diag);
+  }
+}
+
 bool analyse(Program& program, Analysis& a, Diagnostics& diag) {
   std::size_t errors_before = diag.error_count();
   a = Analysis{};
+  if (!expand_components(program, diag)) return false;
   resolve_types(program, a.types, diag);
 
   for (const auto& decl : program.relations) {
@@ -963,6 +1003,7 @@ bool analyse(Program& program, Analysis& a, Diagnostics& diag) {
   check_directives(program, a, diag);
 
   for (auto& c : program.clauses) {
+    check_range_placement(c, diag);
     ClauseTyper typer(a, diag);
     if (!typer.known_atom(c.head)) continue;
     if (!typer.atoms_known(c.body)) continue;

@@ -42,9 +42,27 @@ const char* functor_name(Functor f) {
     case Functor::Min: return "min";
     case Functor::Max: return "max";
     case Functor::Ord: return "ord";
+    case Functor::Range: return "range";
+    case Functor::Autoinc: return "autoinc";
+    case Functor::Sin: return "sin";
+    case Functor::Cos: return "cos";
+    case Functor::Tan: return "tan";
+    case Functor::Asin: return "asin";
+    case Functor::Acos: return "acos";
+    case Functor::Atan: return "atan";
+    case Functor::Sinh: return "sinh";
+    case Functor::Cosh: return "cosh";
+    case Functor::Tanh: return "tanh";
+    case Functor::Asinh: return "asinh";
+    case Functor::Acosh: return "acosh";
+    case Functor::Atanh: return "atanh";
+    case Functor::Log: return "log";
+    case Functor::Exp: return "exp";
   }
   return "?";
 }
+
+bool is_math_functor(Functor f) { return f >= Functor::Sin && f <= Functor::Exp; }
 
 const char* compare_op_name(CompareOp op) {
   switch (op) {

@@ -45,6 +45,7 @@ struct RelationDecl {
   std::string name;
   std::vector<Attribute> attributes;
   SourceLocation location;
+  bool overridable = false;  // in a component: a derived component may `.override` its clauses
 };
 
 struct Aggregate;
@@ -76,8 +77,27 @@ enum class Functor : std::uint8_t {
   ToUnsigned,
   Min,
   Max,
-  Ord
+  Ord,
+  Range,    // `X = range(from, to[, step])`: one binding per value
+  Autoinc,  // `autoinc()`: 0, 1, 2, ... in order of evaluation
+  // Soufflé's mathematical functors: computed in floating point, the result has the context's type.
+  Sin,
+  Cos,
+  Tan,
+  Asin,
+  Acos,
+  Atan,
+  Sinh,
+  Cosh,
+  Tanh,
+  Asinh,
+  Acosh,
+  Atanh,
+  Log,
+  Exp
 };
+/// sin .. exp.
+bool is_math_functor(Functor f);
 const char* functor_name(Functor f);
 
 /// An argument or an expression.
@@ -161,12 +181,43 @@ struct Clause {
   bool is_fact() const { return body.empty(); }
 };
 
+struct Component;
+
+/// A component name with its arguments, as in `.init g = Graph<number>` or `.comp B : A<T>`.
+struct ComponentRef {
+  std::string name;
+  std::vector<std::string> args;
+  SourceLocation location;
+};
+
+/// `.init instance = Component<args>`.
+struct ComponentInit {
+  std::string instance;
+  ComponentRef component;
+  SourceLocation location;
+};
+
 struct Program {
   std::vector<TypeDecl> types;
   std::vector<RelationDecl> relations;
   std::vector<Clause> clauses;
   std::vector<IoDirective> directives;
-  std::vector<std::string> files;  // every file read, includes too, in order
+  std::vector<std::string> files;                            // every file read, includes too, in order
+  std::vector<std::pair<std::string, std::string>> pragmas;  // `.pragma "key" "value"`, in order
+  // Components: definitions and instantiations, expanded into plain declarations and clauses by
+  // expand_components (components.cpp) before analysis.
+  std::vector<std::shared_ptr<Component>> components;
+  std::vector<ComponentInit> inits;
+  std::vector<std::pair<std::string, SourceLocation>> overrides;  // `.override r`, in a component body
+};
+
+/// `.comp Name<params> : Base<args>, ... { body }`.
+struct Component {
+  std::string name;
+  std::vector<std::string> params;
+  std::vector<ComponentRef> bases;
+  Program body;
+  SourceLocation location;
 };
 
 /// Text of a node, in the language's own syntax (for messages, explanations and :rules).

@@ -84,6 +84,12 @@ class Lexer {
     if (is_ident_start(c)) {
       std::size_t b = pos_;
       while (pos_ < text_.size() && is_ident_char(text_[pos_])) advance();
+      // A qualified name of a component's relation: `graph.edge`, `a.b.r` (no blanks around '.').
+      while (pos_ + 1 < text_.size() && text_[pos_] == '.' &&
+             (std::isalpha(static_cast<unsigned char>(text_[pos_ + 1])) || text_[pos_ + 1] == '_')) {
+        advance();
+        while (pos_ < text_.size() && is_ident_char(text_[pos_])) advance();
+      }
       t.text = text_.substr(b, pos_ - b);
       t.kind = t.text == "_" ? Tok::Underscore : Tok::Ident;
       return t;
@@ -288,6 +294,23 @@ bool is_builtin_functor(const std::string& name, Functor& f) {
       {"to_unsigned", Functor::ToUnsigned},
       {"min", Functor::Min},
       {"max", Functor::Max},
+      {"ord", Functor::Ord},
+      {"range", Functor::Range},
+      {"autoinc", Functor::Autoinc},
+      {"sin", Functor::Sin},
+      {"cos", Functor::Cos},
+      {"tan", Functor::Tan},
+      {"asin", Functor::Asin},
+      {"acos", Functor::Acos},
+      {"atan", Functor::Atan},
+      {"sinh", Functor::Sinh},
+      {"cosh", Functor::Cosh},
+      {"tanh", Functor::Tanh},
+      {"asinh", Functor::Asinh},
+      {"acosh", Functor::Acosh},
+      {"atanh", Functor::Atanh},
+      {"log", Functor::Log},
+      {"exp", Functor::Exp},
   };
   for (const auto& [n, fn] : table) {
     if (n == name) {
@@ -312,7 +335,7 @@ class Parser {
          const ParseOptions& options, std::set<std::string>& active_files)
       : lexer_(text, file, diag),
         file_(std::move(file)),
-        program_(program),
+        program_(&program),
         diag_(diag),
         options_(options),
         active_(active_files) {
@@ -397,6 +420,7 @@ class Parser {
       if (tok_.kind == Tok::LParen || tok_.kind == Tok::LBrace) ++depth;
       if (tok_.kind == Tok::RParen || tok_.kind == Tok::RBrace) --depth;
       if (tok_.kind == Tok::Directive || tok_.kind == Tok::Hash) return;
+      if (tok_.kind == Tok::RBrace && depth <= 0 && component_depth_ > 0) return;  // the component's end
       if (tok_.kind == Tok::Dot && depth <= 0) {
         next();
         return;
@@ -447,9 +471,9 @@ class Parser {
       std::string text = read_whole_file(c.string(), ok);
       auto file = std::make_shared<const std::string>(c.lexically_normal().string());
       diag_.remember_source(*file, text);
-      program_.files.push_back(*file);
+      program_->files.push_back(*file);
       active_.insert(canonical);
-      Parser inner(text, file, program_, diag_, options_, active_);
+      Parser inner(text, file, *program_, diag_, options_, active_);
       inner.parse_program();
       active_.erase(canonical);
       return;
@@ -463,6 +487,22 @@ class Parser {
     if (d.text == "decl") return declaration();
     if (d.text == "type" || d.text == "number_type" || d.text == "symbol_type") return type_declaration(d.text);
     if (d.text == "input" || d.text == "output" || d.text == "printsize") return io_directive(d.text);
+    if (d.text == "pragma") return pragma(at);
+    if (d.text == "comp") return component(at);
+    if (d.text == "functor" && tok_.kind == Tok::Ident) {
+      Token name = next();
+      lexer_.rest_of_line();
+      tok_ = lexer_.next();
+      fail_at(lexer_.at(name.line, name.column),
+              "user-defined functor '" + name.text + "' (.functor) is not supported: restock does not call C code");
+    }
+    if (d.text == "init") return init(at);
+    if (d.text == "override") {
+      if (component_depth_ == 0) fail_at(at, "'.override' can only stand in a component");
+      Token name = expect(Tok::Ident, "a relation name after .override");
+      program_->overrides.emplace_back(name.text, lexer_.at(name.line, name.column));
+      return;
+    }
     diag_.error(at, "directive '." + d.text + "' is not supported by restock");
     // Skip what belongs to it: the rest of the line, or a whole { ... } block (components).
     int depth = 0;
@@ -476,6 +516,114 @@ class Parser {
       if (depth == 0 && tok_.line != line) return;
       next();
     }
+  }
+
+  // `.pragma "key" "value"` (or `.pragma "key"`): the command-line options of Soufflé written in the
+  // program. None changes what a program derives here (magic-set and inlining transformations,
+  // provenance, profiling, job counts only choose how Soufflé evaluates), so they are read and kept
+  // for `Program::pragmas`; an unknown key gets one warning.
+  void pragma(const SourceLocation& at) {
+    Token key = expect(Tok::String, "a quoted pragma name after .pragma");
+    std::string value;
+    if (tok_.kind == Tok::String) value = next().text;
+    static const std::set<std::string> known = {"magic-transform",
+                                                "magic-transform-exclude",
+                                                "inline-exclude",
+                                                "disable-transformers",
+                                                "enable-transformers",
+                                                "legacy",
+                                                "provenance",
+                                                "jobs",
+                                                "profile",
+                                                "profile-use",
+                                                "index-stats",
+                                                "verbose",
+                                                "fact-dir",
+                                                "output-dir",
+                                                "include-dir",
+                                                "library-dir",
+                                                "libraries",
+                                                "macro",
+                                                "debug-report",
+                                                "warn",
+                                                "no-warn",
+                                                "generate",
+                                                "dl-program",
+                                                "emit-statistics",
+                                                "auto-schedule",
+                                                "parse-errors",
+                                                "show",
+                                                "RamSIPS",
+                                                "swig",
+                                                "compile",
+                                                "wno",
+                                                "generate-many",
+                                                "extra",
+                                                "live-profile"};
+    if (!known.count(key.text))
+      diag_.warning(lexer_.at(key.line, key.column), "unknown pragma '" + key.text + "' (ignored)");
+    program_->pragmas.emplace_back(key.text, value);
+    (void)at;
+  }
+
+  // Name<arg, ...>: a component with its type or relation arguments.
+  ComponentRef component_ref(const char* what) {
+    Token name = expect(Tok::Ident, what);
+    ComponentRef ref;
+    ref.name = name.text;
+    ref.location = lexer_.at(name.line, name.column);
+    if (tok_.kind == Tok::Lt) {
+      next();
+      do {
+        ref.args.push_back(expect(Tok::Ident, "a type or relation name as a component argument").text);
+      } while (tok_.kind == Tok::Comma && (next(), true));
+      expect(Tok::Gt, "'>' to close the component's arguments");
+    }
+    return ref;
+  }
+
+  // .comp Name<T, ...> : Base<...>, ... { items }
+  void component(const SourceLocation& at) {
+    auto comp = std::make_shared<Component>();
+    ComponentRef head = component_ref("a component name after .comp");
+    comp->name = head.name;
+    comp->params = head.args;
+    comp->location = head.location;
+    (void)at;
+    if (tok_.kind == Tok::Colon) {
+      next();
+      do {
+        comp->bases.push_back(component_ref("a base component name after ':'"));
+      } while (tok_.kind == Tok::Comma && (next(), true));
+    }
+    expect(Tok::LBrace, "'{' to open the component's body");
+    Program* outer = program_;
+    program_ = &comp->body;
+    ++component_depth_;
+    while (tok_.kind != Tok::RBrace && tok_.kind != Tok::End) {
+      try {
+        item();
+      } catch (SyntaxError&) {
+        depth_ = 0;
+        recover();
+      }
+    }
+    --component_depth_;
+    program_ = outer;
+    expect(Tok::RBrace, "'}' to close the component's body");
+    program_->components.push_back(std::move(comp));
+  }
+
+  // .init instance = Component<args>
+  void init(const SourceLocation& at) {
+    Token name = expect(Tok::Ident, "an instance name after .init");
+    ComponentInit i;
+    i.instance = name.text;
+    i.location = lexer_.at(name.line, name.column);
+    (void)at;
+    expect(Tok::Eq, "'=' after the instance name");
+    i.component = component_ref("a component name after '='");
+    program_->inits.push_back(std::move(i));
   }
 
   void declaration() {
@@ -505,12 +653,15 @@ class Parser {
       expect(Tok::RParen, "')' to close the attribute list");
       // Storage qualifiers: btree and brie only choose a data structure in Soufflé.
       while (tok_.kind == Tok::Ident) {
-        if (tok_.text == "btree" || tok_.text == "brie" || tok_.text == "btree_delete") {
+        // Evaluation hints that do not change what is derived: inlining, magic sets, overriding.
+        static const std::set<std::string> neutral = {"btree",     "brie",  "btree_delete", "inline",
+                                                      "no_inline", "magic", "no_magic",     "overridable"};
+        if (neutral.count(tok_.text)) {
+          if (tok_.text == "overridable") decl.overridable = true;
           next();
           continue;
         }
-        static const std::set<std::string> unsupported = {"eqrel",    "inline",      "no_inline", "magic",
-                                                          "no_magic", "overridable", "choice"};
+        static const std::set<std::string> unsupported = {"eqrel", "choice"};
         if (unsupported.count(tok_.text)) fail("relation qualifier '" + tok_.text + "' is not supported by restock");
         break;  // the next clause starts here
       }
@@ -518,7 +669,7 @@ class Parser {
         RelationDecl copy = decl;
         copy.name = n.text;
         copy.location = lexer_.at(n.line, n.column);
-        program_.relations.push_back(std::move(copy));
+        program_->relations.push_back(std::move(copy));
       }
     } while (tok_.kind == Tok::Comma && (next(), true));
   }
@@ -546,7 +697,7 @@ class Parser {
     } else {
       fail("expected '<:' or '=' after the type name");
     }
-    program_.types.push_back(std::move(t));
+    program_->types.push_back(std::move(t));
   }
 
   void io_directive(const std::string& word) {
@@ -574,7 +725,7 @@ class Parser {
         }
         expect(Tok::RParen, "')' to close the parameters");
       }
-      program_.directives.push_back(std::move(d));
+      program_->directives.push_back(std::move(d));
     } while (tok_.kind == Tok::Comma && (next(), true));
   }
 
@@ -600,8 +751,8 @@ class Parser {
         c.head = head;
         c.body = body;
         c.location = at;
-        c.id = static_cast<std::uint32_t>(program_.clauses.size());
-        program_.clauses.push_back(std::move(c));
+        c.id = static_cast<std::uint32_t>(program_->clauses.size());
+        program_->clauses.push_back(std::move(c));
       }
     }
   }
@@ -701,6 +852,19 @@ class Parser {
     return paren_subbody_[key];
   }
 
+  // With tok_ at '(': whether the token after the matching ')' continues an expression.
+  bool operator_after_parens() {
+    Lexer probe = lexer_;
+    int depth = 1;
+    while (depth > 0) {
+      Token t = probe.next();
+      if (t.kind == Tok::End) return false;
+      if (t.kind == Tok::LParen) ++depth;
+      if (t.kind == Tok::RParen) --depth;
+    }
+    return starts_expression_tail(probe.next());
+  }
+
   bool next_is(Tok kind) {
     Lexer probe = lexer_;
     return probe.next().kind == kind;
@@ -776,10 +940,16 @@ class Parser {
       }
       return constraint_after(l, variable_or_call(word));
     }
+    // `bnot X > 0`, `lnot(X) = 1`: a unary word operator starts an expression, not an atom.
+    if (tok_.kind == Tok::Ident && (tok_.text == "bnot" || tok_.text == "lnot"))
+      return constraint_after(l, expression());
     if (tok_.kind == Tok::Ident) {
       Token name = next();
       Functor f;
-      if (tok_.kind == Tok::LParen && !is_builtin_functor(name.text, f) && !is_aggregate_word(name.text)) {
+      // A functor's name followed by a parenthesis is an atom when no operator follows the
+      // matching ')': a relation may be named `ord` or `range`.
+      if (tok_.kind == Tok::LParen &&
+          ((!is_builtin_functor(name.text, f) && !is_aggregate_word(name.text)) || !operator_after_parens())) {
         l.kind = Literal::Kind::Positive;
         l.atom = atom(name);
         return l;
@@ -1023,6 +1193,8 @@ class Parser {
       case Functor::Min:
       case Functor::Max: ok = n >= 1; break;
       case Functor::Substr: ok = n == 3; break;
+      case Functor::Range: ok = n == 2 || n == 3; break;
+      case Functor::Autoinc: ok = n == 0; break;
       default: ok = n == 1;
     }
     if (!ok) fail_at(call.location, "wrong number of arguments (" + std::to_string(n) + ") for functor '" + name + "'");
@@ -1081,11 +1253,12 @@ class Parser {
     Nest& operator=(const Nest&) = delete;
   };
   int depth_ = 0;
+  int component_depth_ = 0;
   std::unordered_map<std::uint64_t, bool> paren_subbody_;
 
   Lexer lexer_;
   std::shared_ptr<const std::string> file_;
-  Program& program_;
+  Program* program_;  // where items go: the program, or the body of the component being read
   Diagnostics& diag_;
   const ParseOptions& options_;
   std::set<std::string>& active_;

@@ -257,7 +257,8 @@ void PlanCompiler::schedule(const std::vector<Literal>& body, Scope& scope, std:
                 return false;
               if (l.operand_type == BaseType::Float && bound_later_by_atom(var.text)) return false;
               Step s;
-              s.kind = Step::Kind::Assign;
+              s.kind = value.kind == Expr::Kind::Call && value.functor == Functor::Range ? Step::Kind::Range
+                                                                                         : Step::Kind::Assign;
               s.literal = &l;
               s.expr = compile_expr(value, scope, out, plan);
               s.slot = scope.slot(var.text, plan);
@@ -265,7 +266,29 @@ void PlanCompiler::schedule(const std::vector<Literal>& body, Scope& scope, std:
               out.push_back(std::move(s));
               return true;
             };
-            if (scope.ready(l.lhs) && scope.ready(l.rhs)) {
+            auto is_range = [](const Expr& e) { return e.kind == Expr::Kind::Call && e.functor == Functor::Range; };
+            if (scope.ready(l.lhs) && scope.ready(l.rhs) && (is_range(l.lhs) || is_range(l.rhs))) {
+              // `X = range(a, b)` with X bound: each value of the range, compared with X.
+              const Expr& r = is_range(l.lhs) ? l.lhs : l.rhs;
+              const Expr& other = is_range(l.lhs) ? l.rhs : l.lhs;
+              Step gen;
+              gen.kind = Step::Kind::Range;
+              gen.literal = &l;
+              gen.expr = compile_expr(r, scope, out, plan);
+              gen.slot = plan.slot_count++;
+              Step s;
+              s.kind = Step::Kind::Filter;
+              s.literal = &l;
+              s.op = CompareOp::Eq;
+              s.compare_type = l.operand_type;
+              s.lhs.op = CExpr::Op::Slot;
+              s.lhs.type = l.operand_type;
+              s.lhs.slot = gen.slot;
+              s.rhs = compile_expr(other, scope, out, plan);
+              out.push_back(std::move(gen));
+              out.push_back(std::move(s));
+              done = true;
+            } else if (scope.ready(l.lhs) && scope.ready(l.rhs)) {
               Step s;
               s.kind = Step::Kind::Filter;
               s.literal = &l;
@@ -552,9 +575,65 @@ bool Executor::run_steps(const std::vector<Step>& steps, std::size_t i, Sink& si
       slots_[s.slot] = result;
       return run_steps(steps, i + 1, sink);
     }
+    case Step::Kind::Range: return run_range(steps, i, sink);
     case Step::Kind::Fail: return true;
   }
   return true;
+}
+
+// range(from, to[, step]): from, from + step, ... while short of `to`; without a step, 1 or -1
+// towards `to`. A step pointing away from `to`, or zero, gives nothing. Floats are computed as
+// from + k * step, so the values do not drift.
+bool Executor::run_range(const std::vector<Step>& steps, std::size_t i, Sink& sink) {
+  const Step& s = steps[i];
+  const CExpr& e = s.expr;
+  Value a[3] = {0, 0, 0};
+  for (std::size_t j = 0; j < e.args.size(); ++j)
+    if (!eval(e.args[j], a[j])) return true;
+  bool has_step = e.args.size() == 3;
+  auto emit = [&](Value v) {
+    slots_[s.slot] = v;
+    return run_steps(steps, i + 1, sink);
+  };
+  switch (e.type) {
+    case BaseType::Float: {
+      double from = as_float(a[0]), to = as_float(a[1]);
+      double step = has_step ? as_float(a[2]) : (from <= to ? 1.0 : -1.0);
+      if (step == 0.0 || !std::isfinite(step)) return true;
+      for (std::uint64_t k = 0;; ++k) {
+        double x = from + static_cast<double>(k) * step;
+        if (step > 0 ? !(x < to) : !(x > to)) break;
+        if (!emit(from_float(static_cast<float>(x)))) return false;
+      }
+      return true;
+    }
+    case BaseType::Unsigned: {
+      std::uint64_t from = a[0], to = a[1];
+      if (has_step) {
+        std::uint64_t step = a[2];
+        if (step == 0) return true;
+        for (std::uint64_t x = from; x < to; x += step)
+          if (!emit(static_cast<Value>(x))) return false;
+        return true;
+      }
+      if (from <= to) {
+        for (std::uint64_t x = from; x < to; ++x)
+          if (!emit(static_cast<Value>(x))) return false;
+      } else {
+        for (std::uint64_t x = from; x > to; --x)
+          if (!emit(static_cast<Value>(x))) return false;
+      }
+      return true;
+    }
+    default: {
+      std::int64_t from = as_number(a[0]), to = as_number(a[1]);
+      std::int64_t step = has_step ? as_number(a[2]) : (from <= to ? 1 : -1);
+      if (step == 0) return true;
+      for (std::int64_t x = from; step > 0 ? x < to : x > to; x += step)
+        if (!emit(from_number(static_cast<std::int32_t>(x)))) return false;
+      return true;
+    }
+  }
 }
 
 bool Executor::eval_key(const Step& s, Value* key) {
@@ -777,6 +856,44 @@ bool Executor::call(const CExpr& e, Value& out) {
         default: out = a[0]; return true;
       }
     case Functor::Ord: out = a[0]; return true;
+    case Functor::Range: return false;  // a generator: run_range
+    case Functor::Autoinc: out = from_number(static_cast<std::int32_t>(autoinc_++)); return true;
+    default: {
+      if (!is_math_functor(e.functor)) return false;
+      auto real = [&](Value v) {
+        return t == BaseType::Float ? double(as_float(v)) : t == BaseType::Unsigned ? double(v) : double(num(v));
+      };
+      double x = real(a[0]), r = 0;
+      switch (e.functor) {
+        case Functor::Sin: r = std::sin(x); break;
+        case Functor::Cos: r = std::cos(x); break;
+        case Functor::Tan: r = std::tan(x); break;
+        case Functor::Asin: r = std::asin(x); break;
+        case Functor::Acos: r = std::acos(x); break;
+        case Functor::Atan: r = std::atan(x); break;
+        case Functor::Sinh: r = std::sinh(x); break;
+        case Functor::Cosh: r = std::cosh(x); break;
+        case Functor::Tanh: r = std::tanh(x); break;
+        case Functor::Asinh: r = std::asinh(x); break;
+        case Functor::Acosh: r = std::acosh(x); break;
+        case Functor::Atanh: r = std::atanh(x); break;
+        case Functor::Log: r = std::log(x); break;
+        default: r = std::exp(x); break;
+      }
+      if (t == BaseType::Float) {
+        out = from_float(static_cast<float>(r));
+        return true;
+      }
+      // In an integer context the result is truncated; NaN and out-of-range are undefined.
+      if (t == BaseType::Unsigned) {
+        if (!(r >= 0.0 && r < 4294967296.0)) return false;
+        out = static_cast<Value>(r);
+      } else {
+        if (!(r > -2147483649.0 && r < 2147483648.0)) return false;
+        out = from_number(static_cast<std::int32_t>(r));
+      }
+      return true;
+    }
   }
   return false;
 }

@@ -41,7 +41,7 @@ struct ColumnAction {
 };
 
 struct Step {
-  enum class Kind : std::uint8_t { Scan, Lookup, Probe, Negation, Filter, Assign, Aggregate, Fail };
+  enum class Kind : std::uint8_t { Scan, Lookup, Probe, Negation, Filter, Assign, Aggregate, Range, Fail };
   Kind kind = Kind::Fail;
   // Scan / Lookup / Probe / Negation
   std::uint32_t relation = 0;
@@ -54,7 +54,7 @@ struct Step {
   ast::CompareOp op = ast::CompareOp::Eq;
   BaseType compare_type = BaseType::Number;
   CExpr lhs, rhs;
-  // Assign
+  // Assign; Range: `slot` takes each value of `expr`, a range(...) call
   std::uint32_t slot = 0;
   CExpr expr;
   // Aggregate: result in `slot`
@@ -150,6 +150,7 @@ class Executor {
   /// Evaluates a step's key columns into `key`; false when one is undefined.
   bool eval_key(const Step& s, Value* key);
   bool call(const CExpr& e, Value& out);
+  bool run_range(const std::vector<Step>& steps, std::size_t i, Sink& sink);
 
   std::vector<Relation*> relations_;
   SymbolTable& symbols_;
@@ -158,6 +159,7 @@ class Executor {
   const std::vector<Range>* ranges_ = nullptr;
   std::vector<Value> scratch_;
   std::unordered_map<std::string, Regex> regex_cache_;
+  std::uint32_t autoinc_ = 0;  // the next value of autoinc()
 };
 
 }  // namespace restock::reasoner
