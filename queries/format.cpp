@@ -115,7 +115,8 @@ void print_answers(std::ostream& out, const reasoner::QueryResult& result, reaso
         nlohmann::json o = nlohmann::json::object();
         for (std::size_t i = 0; i < row.size(); ++i) {
           switch (result.types[i]) {
-            case BaseType::Symbol: o[vars[i]] = engine.format_value(row[i], BaseType::Symbol); break;
+            case BaseType::Symbol:
+            case BaseType::Record: o[vars[i]] = engine.format_value(row[i], result.types[i]); break;
             case BaseType::Number: o[vars[i]] = reasoner::as_number(row[i]); break;
             case BaseType::Unsigned: o[vars[i]] = row[i]; break;
             case BaseType::Float: o[vars[i]] = std::stod(engine.format_value(row[i], BaseType::Float)); break;

@@ -4,6 +4,7 @@ add_library(restock_reasoner
   components.cpp
   diagnostics.cpp
   engine.cpp
+  eqrel.cpp
   parser.cpp
   plan.cpp
   regex.cpp

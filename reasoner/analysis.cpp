@@ -36,8 +36,33 @@ BaseType TypeSystem::base(const std::string& name) const {
   return it == index_.end() ? BaseType::Number : entries_[it->second].base;
 }
 
+void TypeSystem::add_record(const std::string& name, std::vector<ast::Field> fields) {
+  add(name, BaseType::Record, {}, false);
+  records_[name] = std::move(fields);
+}
+
+void TypeSystem::add_adt(const std::string& name, const std::vector<ast::Branch>& branches) {
+  add(name, BaseType::Record, {}, false);
+  auto& list = adts_[name];
+  for (const auto& b : branches) {
+    list.push_back(b.name);
+    branches_[b.name] = {name, b.fields};
+  }
+}
+
+const std::vector<ast::Field>* TypeSystem::record_fields(const std::string& name) const {
+  auto it = records_.find(name);
+  return it == records_.end() ? nullptr : &it->second;
+}
+
+const TypeSystem::BranchInfo* TypeSystem::branch(const std::string& name) const {
+  auto it = branches_.find(name);
+  return it == branches_.end() ? nullptr : &it->second;
+}
+
 bool TypeSystem::is_subtype(const std::string& sub, const std::string& super) const {
   if (sub == super) return true;
+  if (records_.count(sub) || records_.count(super) || adts_.count(sub) || adts_.count(super)) return false;
   auto it = index_.find(sub);
   auto jt = index_.find(super);
   if (it == index_.end() || jt == index_.end()) return false;
@@ -80,6 +105,18 @@ void resolve_types(const Program& program, TypeSystem& types, Diagnostics& diag)
   }
   // Resolve in dependency order; report undefined names and cycles.
   std::map<std::string, int> state;  // 1 = in progress, 2 = done
+  // Record types and ADTs first: they may refer to themselves and each other.
+  std::set<std::string> branch_names;
+  for (const auto& [name, decl] : declared) {
+    if (decl->is_record) types.add_record(name, decl->fields);
+    if (decl->is_adt) {
+      for (const auto& b : decl->branches)
+        if (!branch_names.insert(b.name).second)
+          diag.error(b.location, "ADT branch '" + b.name + "' is declared twice (branch names are unique)");
+      types.add_adt(name, decl->branches);
+    }
+    if (decl->is_record || decl->is_adt) state[name] = 2;
+  }
   std::function<std::optional<BaseType>(const TypeDecl&)> resolve = [&](const TypeDecl& t) -> std::optional<BaseType> {
     if (state[t.name] == 2) return types.has(t.name) ? std::optional<BaseType>(types.base(t.name)) : std::nullopt;
     if (state[t.name] == 1) {
@@ -117,6 +154,17 @@ void resolve_types(const Program& program, TypeSystem& types, Diagnostics& diag)
     return base;
   };
   for (const auto& [name, decl] : declared) resolve(*decl);
+  auto check_fields = [&](const std::vector<Field>& fields) {
+    std::set<std::string> seen;
+    for (const auto& f : fields) {
+      if (!types.has(f.type)) diag.error(f.location, "undefined type '" + f.type + "'");
+      if (!seen.insert(f.name).second) diag.error(f.location, "field '" + f.name + "' appears twice");
+    }
+  };
+  for (const auto& [name, decl] : declared) {
+    if (decl->is_record) check_fields(decl->fields);
+    for (const auto& b : decl->branches) check_fields(b.fields);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -153,7 +201,11 @@ bool is_integral_only(Functor f) {
   }
 }
 
-bool numeric(BaseType t) { return t != BaseType::Symbol; }
+bool numeric(BaseType t) { return t != BaseType::Symbol && t != BaseType::Record; }
+
+bool is_record_call(const Expr& e) {
+  return e.kind == Expr::Kind::Call && (e.functor == Functor::Record || e.functor == Functor::Adt);
+}
 
 std::string with_article(BaseType t) { return std::string(t == BaseType::Unsigned ? "an " : "a ") + base_type_name(t); }
 
@@ -242,7 +294,31 @@ class ClauseTyper {
           }
         }
       }
+      if (is_record_call(e))
+        collect_pattern(e, r->type_names[i], "argument " + std::to_string(i + 1) + " of '" + atom.relation + "'");
       collect_in_expr(e);
+    }
+  }
+
+  /// The fields of a record or ADT value `e` of type `type_name` (for an ADT: of e's branch).
+  const std::vector<Field>* fields_of(const Expr& e, const std::string& type_name) const {
+    if (e.functor == Functor::Adt) {
+      const auto* b = a_.types.branch(e.text);
+      return b ? &b->fields : nullptr;
+    }
+    return a_.types.record_fields(type_name);
+  }
+
+  // Variables inside a record or ADT pattern take the types of its fields.
+  void collect_pattern(const Expr& e, const std::string& type_name, const std::string& origin) {
+    const auto* fields = fields_of(e, type_name);
+    if (!fields || fields->size() != e.args.size()) return;
+    for (std::size_t i = 0; i < e.args.size(); ++i) {
+      const Expr& arg = e.args[i];
+      const Field& f = (*fields)[i];
+      if (arg.kind == Expr::Kind::Variable && !vars.count(arg.text))
+        vars[arg.text] = {a_.types.base(f.type), f.type, "field '" + f.name + "' of " + origin};
+      if (is_record_call(arg)) collect_pattern(arg, f.type, origin);
     }
   }
 
@@ -271,6 +347,16 @@ class ClauseTyper {
   }
 
   void define(const Expr& var, const Expr& value) {
+    if (var.kind == Expr::Kind::Variable && is_record_call(value)) {
+      auto it = vars.find(var.text);
+      if (it != vars.end()) {
+        collect_pattern(value, it->second.type_name, "the value of " + var.text);
+      } else {
+        std::string name = type_name_of(value);
+        vars[var.text] = {BaseType::Record, name.empty() ? "record" : name, "the value of " + to_string(value)};
+      }
+      return;
+    }
     if (var.kind != Expr::Kind::Variable || vars.count(var.text)) return;
     if (value.kind == Expr::Kind::Variable) {
       // `U = P`: U is what P is, declared subtype included.
@@ -303,6 +389,20 @@ class ClauseTyper {
     }
   }
 
+  /// The declared type of a record-valued expression, when it says it: an ADT value's ADT, a
+  /// variable's type; "" otherwise.
+  std::string type_name_of(const Expr& e) const {
+    if (e.kind == Expr::Kind::Variable) {
+      auto it = vars.find(e.text);
+      return it == vars.end() || it->second.base != BaseType::Record ? "" : it->second.type_name;
+    }
+    if (e.kind == Expr::Kind::Call && e.functor == Functor::Adt) {
+      const auto* b = a_.types.branch(e.text);
+      return b ? b->adt : "";
+    }
+    return "";
+  }
+
   /// The type an expression has on its own, if it has one.
   std::optional<BaseType> infer(const Expr& e) const {
     switch (e.kind) {
@@ -333,6 +433,9 @@ class ClauseTyper {
           case Functor::ToUnsigned: return BaseType::Unsigned;
           case Functor::Ord:
           case Functor::Autoinc: return BaseType::Number;
+          case Functor::Record:
+          case Functor::Adt:
+          case Functor::Nil: return BaseType::Record;
           default:
             for (const auto& arg : e.args)
               if (auto t = infer(arg)) return t;
@@ -342,12 +445,22 @@ class ClauseTyper {
     return std::nullopt;
   }
 
+  /// check() where the context has a declared type (a column, a record field): a record value is
+  /// checked against the record type's fields.
+  bool check_typed(Expr& e, BaseType t, const std::string& context, const std::string& type_name) {
+    want_ = type_name;
+    return check(e, t, context);
+  }
+
   /// Checks that `e` can have type `t`, and records the decision in the node.
   bool check(Expr& e, BaseType t, const std::string& context) {
+    std::string want = std::move(want_);
+    want_.clear();
     e.type = t;
     auto mismatch = [&](const std::string& what) {
       if (reported_.insert({e.location.line, e.location.column}).second)
-        diag_.error(e.location, "type mismatch: " + what + " where " + context + " expects " + with_article(t));
+        diag_.error(e.location, "type mismatch: " + what + " where " + context + " expects " +
+                                    (t == BaseType::Record && !want.empty() ? "a '" + want + "'" : with_article(t)));
       return false;
     };
     switch (e.kind) {
@@ -358,6 +471,14 @@ class ClauseTyper {
         if (it->second.base != t)
           return mismatch("variable '" + e.text + "' is a " + base_type_name(it->second.base) + " (from " +
                           it->second.origin + ")");
+        if (t == BaseType::Record && !want.empty() && a_.types.has(want) && a_.types.has(it->second.type_name) &&
+            it->second.type_name != want) {
+          if (reported_.insert({e.location.line, e.location.column}).second)
+            diag_.error(e.location, "type mismatch: variable '" + e.text + "' has type '" + it->second.type_name +
+                                        "' (from " + it->second.origin + ") where " + context + " expects '" + want +
+                                        "'");
+          return false;
+        }
         return true;
       }
       case Expr::Kind::NumberLit:
@@ -380,9 +501,59 @@ class ClauseTyper {
         if (t != BaseType::Symbol) return mismatch("string \"" + e.text + "\"");
         return true;
       case Expr::Kind::Aggregate: return check_aggregate(e, t, context, mismatch);
-      case Expr::Kind::Call: return check_call(e, t, mismatch);
+      case Expr::Kind::Call:
+        if (e.functor == Functor::Record || e.functor == Functor::Adt || e.functor == Functor::Nil)
+          return check_record(e, t, want, mismatch);
+        return check_call(e, t, mismatch);
     }
     return true;
+  }
+
+  template <typename Mismatch>
+  bool check_record(Expr& e, BaseType t, const std::string& want, Mismatch mismatch) {
+    if (t != BaseType::Record) {
+      return mismatch(e.functor == Functor::Adt   ? "the ADT value '$" + e.text + "'"
+                      : e.functor == Functor::Nil ? std::string("nil")
+                                                  : "a record");
+    }
+    if (e.functor == Functor::Nil) {
+      if (a_.types.is_adt(want)) return mismatch("nil (an empty record, not an ADT value)");
+      return true;
+    }
+    const std::vector<Field>* fields = nullptr;
+    if (e.functor == Functor::Adt) {
+      const auto* b = a_.types.branch(e.text);
+      if (!b) {
+        diag_.error(e.location, "undefined ADT branch '$" + e.text + "'");
+        return false;
+      }
+      if (!want.empty() && a_.types.has(want) && want != b->adt)
+        return mismatch("'$" + e.text + "' (a value of ADT '" + b->adt + "')");
+      fields = &b->fields;
+    } else {
+      fields = a_.types.record_fields(want);
+      if (!fields && !want.empty() && a_.types.has(want) && want != "record") return mismatch("a record");
+    }
+    bool ok = true;
+    std::string what = e.functor == Functor::Adt ? "'$" + e.text + "'" : "record type '" + want + "'";
+    if (fields) {
+      if (fields->size() != e.args.size()) {
+        diag_.error(e.location, "wrong number of fields (" + std::to_string(e.args.size()) + ") for " + what +
+                                    ", which has " + std::to_string(fields->size()));
+        return false;
+      }
+      for (std::size_t i = 0; i < e.args.size(); ++i) {
+        const Field& f = (*fields)[i];
+        ok = check_typed(e.args[i], a_.types.base(f.type), "field '" + f.name + "' of " + what, f.type) && ok;
+      }
+      return ok;
+    }
+    // A record no declared type describes: its fields have the types they have.
+    for (auto& arg : e.args) {
+      BaseType at = infer(arg).value_or(BaseType::Number);
+      ok = check_typed(arg, at, "a record field", type_name_of(arg)) && ok;
+    }
+    return ok;
   }
 
   template <typename Mismatch>
@@ -494,8 +665,10 @@ class ClauseTyper {
           if (is_string_test(l.op)) t = BaseType::Symbol;
           l.operand_type = t;
           std::string ctx = std::string("the comparison '") + compare_op_name(l.op) + "'";
-          ok = check(l.lhs, t, ctx) && ok;
-          ok = check(l.rhs, t, ctx) && ok;
+          std::string name = type_name_of(l.lhs);
+          if (name.empty()) name = type_name_of(l.rhs);
+          ok = check_typed(l.lhs, t, ctx, name) && ok;
+          ok = check_typed(l.rhs, t, ctx, name) && ok;
           if ((l.op == CompareOp::Match || l.op == CompareOp::NotMatch) && l.lhs.kind == Expr::Kind::StringLit) {
             Regex re(l.lhs.text);
             if (!re.ok())
@@ -513,7 +686,9 @@ class ClauseTyper {
     const RelationSchema* r = a_.find(atom.relation);
     bool ok = true;
     for (std::size_t i = 0; i < atom.args.size(); ++i)
-      ok = check(atom.args[i], r->types[i], "argument " + std::to_string(i + 1) + " of '" + atom.relation + "'") && ok;
+      ok = check_typed(atom.args[i], r->types[i], "argument " + std::to_string(i + 1) + " of '" + atom.relation + "'",
+                       r->type_names[i]) &&
+           ok;
     return ok;
   }
 
@@ -540,6 +715,7 @@ class ClauseTyper {
   const Analysis& a_;
   Diagnostics& diag_;
   std::set<std::pair<std::uint32_t, std::uint32_t>> reported_;  // locations already reported
+  std::string want_;  // check_typed: the declared type expected of the next check()
 };
 
 // Groundedness -------------------------------------------------------------------------------
@@ -594,15 +770,36 @@ void aggregate_all_vars(const Aggregate& a, std::set<std::string>& out) {
   }
 }
 
+// The variables a record or ADT pattern binds when matched against a value: those standing as
+// its fields, nested records included.
+void pattern_vars(const Expr& e, std::vector<std::string>& out) {
+  if (e.kind == Expr::Kind::Variable) out.push_back(e.text);
+  if (is_record_call(e))
+    for (const auto& a : e.args) pattern_vars(a, out);
+}
+
 void ground(const std::vector<Literal>& body, std::set<std::string>& g, const Aggregate* skip = nullptr) {
   bool changed = true;
   while (changed) {
     changed = false;
     for (const auto& l : body) {
       if (l.kind == Literal::Kind::Positive) {
-        for (const auto& e : l.atom.args)
-          if (e.kind == Expr::Kind::Variable && g.insert(e.text).second) changed = true;
+        for (const auto& e : l.atom.args) {
+          std::vector<std::string> vs;
+          pattern_vars(e, vs);
+          for (const auto& v : vs)
+            if (g.insert(v).second) changed = true;
+        }
       } else if (l.kind == Literal::Kind::Constraint && l.op == CompareOp::Eq) {
+        auto unpack = [&](const Expr& value, const Expr& pattern) {
+          if (!is_record_call(pattern) || !expr_grounded(value, g, skip)) return;
+          std::vector<std::string> vs;
+          pattern_vars(pattern, vs);
+          for (const auto& v : vs)
+            if (g.insert(v).second) changed = true;
+        };
+        unpack(l.lhs, l.rhs);
+        unpack(l.rhs, l.lhs);
         auto try_define = [&](const Expr& var, const Expr& value) {
           if (var.kind != Expr::Kind::Variable || g.count(var.text)) return;
           if (expr_grounded(value, g, skip)) {
@@ -997,6 +1194,24 @@ bool analyse(Program& program, Analysis& a, Diagnostics& diag) {
       r.type_names.push_back(attr.type);
       r.types.push_back(a.types.base(attr.type));
     }
+    r.eqrel = decl.eqrel;
+    if (decl.eqrel && (r.types.size() != 2 || r.type_names[0] != r.type_names[1]))
+      diag.error(decl.qualifier_location,
+                 "an eqrel relation has two attributes of one type ('" + decl.name + "' does not)");
+    for (const auto& domain : decl.choice_domains) {
+      std::vector<std::uint32_t> columns;
+      for (const auto& name : domain) {
+        auto it = std::find(r.attribute_names.begin(), r.attribute_names.end(), name);
+        if (it == r.attribute_names.end())
+          diag.error(decl.qualifier_location,
+                     "choice-domain names '" + name + "', which is no attribute of '" + decl.name + "'");
+        else
+          columns.push_back(static_cast<std::uint32_t>(it - r.attribute_names.begin()));
+      }
+      r.choice_domains.push_back(std::move(columns));
+    }
+    if (!decl.choice_domains.empty() && decl.eqrel)
+      diag.error(decl.qualifier_location, "a relation cannot be both eqrel and choice-domain");
     a.relation_index.emplace(decl.name, static_cast<std::uint32_t>(a.relations.size()));
     a.relations.push_back(std::move(r));
   }

@@ -23,6 +23,21 @@ class TypeSystem {
   bool is_subtype(const std::string& sub, const std::string& super) const;
   void add(const std::string& name, BaseType base, std::vector<std::string> supers, bool is_union);
 
+  /// Record types (`.type P = [x: number, y: P]`) and algebraic data types: their values have the
+  /// base type Record; a record type or ADT is a subtype only of itself.
+  void add_record(const std::string& name, std::vector<ast::Field> fields);
+  void add_adt(const std::string& name, const std::vector<ast::Branch>& branches);
+  /// The fields of a record type, or null when `name` is not one.
+  const std::vector<ast::Field>* record_fields(const std::string& name) const;
+  bool is_adt(const std::string& name) const { return adts_.count(name) > 0; }
+  struct BranchInfo {
+    std::string adt;
+    std::vector<ast::Field> fields;
+  };
+  /// An ADT branch by its name (branch names are unique in a program), or null.
+  const BranchInfo* branch(const std::string& name) const;
+  const std::unordered_map<std::string, BranchInfo>& branches() const { return branches_; }
+
  private:
   struct Entry {
     BaseType base;
@@ -32,6 +47,9 @@ class TypeSystem {
   std::vector<Entry> entries_;
   std::unordered_map<std::string, std::size_t> index_;
   std::vector<std::string> names_;
+  std::unordered_map<std::string, std::vector<ast::Field>> records_;
+  std::unordered_map<std::string, std::vector<std::string>> adts_;  // ADT -> its branches
+  std::unordered_map<std::string, BranchInfo> branches_;
 };
 
 struct RelationSchema {
@@ -43,6 +61,8 @@ struct RelationSchema {
   bool has_rules = false;  // some clause with a body derives it
   bool has_facts = false;  // facts in the program
   bool is_input = false;   // .input
+  bool eqrel = false;      // an equivalence relation (eqrel.h)
+  std::vector<std::vector<std::uint32_t>> choice_domains;  // columns of each choice-domain
 };
 
 struct Stratum {

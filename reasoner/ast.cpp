@@ -10,6 +10,7 @@ const char* base_type_name(BaseType t) {
     case BaseType::Number: return "number";
     case BaseType::Unsigned: return "unsigned";
     case BaseType::Float: return "float";
+    case BaseType::Record: return "record";
   }
   return "?";
 }
@@ -43,6 +44,9 @@ const char* functor_name(Functor f) {
     case Functor::Max: return "max";
     case Functor::Ord: return "ord";
     case Functor::Range: return "range";
+    case Functor::Record: return "[]";
+    case Functor::Adt: return "$";
+    case Functor::Nil: return "nil";
     case Functor::Autoinc: return "autoinc";
     case Functor::Sin: return "sin";
     case Functor::Cos: return "cos";
@@ -199,6 +203,13 @@ std::string to_string(const Expr& e) {
     case Expr::Kind::StringLit: return quote(e.text);
     case Expr::Kind::Call: {
       if (e.functor == Functor::Neg) return "-" + to_string(e.args[0]);
+      if (e.functor == Functor::Nil) return "nil";
+      if (e.functor == Functor::Record || (e.functor == Functor::Adt && !e.args.empty())) {
+        std::string out = e.functor == Functor::Record ? "[" : "$" + e.text + "(";
+        for (std::size_t i = 0; i < e.args.size(); ++i) out += (i ? ", " : "") + to_string(e.args[i]);
+        return out + (e.functor == Functor::Record ? "]" : ")");
+      }
+      if (e.functor == Functor::Adt) return "$" + e.text;
       if (is_infix(e.functor) && e.args.size() == 2) {
         const char* name = functor_name(e.functor);
         bool word = name[0] >= 'a' && name[0] <= 'z';

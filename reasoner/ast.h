@@ -12,14 +12,34 @@
 namespace restock::reasoner::ast {
 
 /// The four primitive types; every declared type is a subtype (or union) of one of them.
-enum class BaseType : std::uint8_t { Symbol, Number, Unsigned, Float };
+/// Record: a record or an algebraic data type's value, the id of an interned tuple (0 is nil).
+enum class BaseType : std::uint8_t { Symbol, Number, Unsigned, Float, Record };
 const char* base_type_name(BaseType t);
 
-/// `.type Name <: symbol`, `.type Name = A | B`.
+/// A field of a record type or of an ADT branch: `x: number`.
+struct Field {
+  std::string name;
+  std::string type;
+  SourceLocation location;
+};
+
+/// One branch of an algebraic data type: `Name {x: number, y: T}`.
+struct Branch {
+  std::string name;
+  std::vector<Field> fields;
+  SourceLocation location;
+};
+
+/// `.type Name <: symbol`, `.type Name = A | B`, `.type P = [x: number, y: P]`,
+/// `.type T = A {x: number} | B {}`.
 struct TypeDecl {
   std::string name;
   std::vector<std::string> supertypes;  // one for `<:`; the alternatives for `=`
   bool is_union = false;
+  bool is_record = false;        // fields
+  bool is_adt = false;           // branches
+  std::vector<Field> fields;     // record
+  std::vector<Branch> branches;  // ADT
   SourceLocation location;
 };
 
@@ -46,6 +66,9 @@ struct RelationDecl {
   std::vector<Attribute> attributes;
   SourceLocation location;
   bool overridable = false;  // in a component: a derived component may `.override` its clauses
+  bool eqrel = false;        // an equivalence relation (binary, reflexive, symmetric, transitive)
+  std::vector<std::vector<std::string>> choice_domains;  // `choice-domain a, (b, c)`
+  SourceLocation qualifier_location;                     // of `eqrel` / `choice-domain`
 };
 
 struct Aggregate;
@@ -78,6 +101,9 @@ enum class Functor : std::uint8_t {
   Min,
   Max,
   Ord,
+  Record,   // `[a, b]`: Expr::text is the record type's name once analysis knows it
+  Adt,      // `$Branch(a, b)`, `$Branch`: Expr::text is the branch's name
+  Nil,      // `nil`: the empty record
   Range,    // `X = range(from, to[, step])`: one binding per value
   Autoinc,  // `autoinc()`: 0, 1, 2, ... in order of evaluation
   // Soufflé's mathematical functors: computed in floating point, the result has the context's type.

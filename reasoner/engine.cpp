@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "reasoner/eqrel.h"
 #include "reasoner/plan.h"
 #include "reasoner/relation.h"
 
@@ -75,10 +76,14 @@ void literal_relations(const std::vector<Literal>& body, const Analysis& a, std:
 std::vector<std::vector<Value>> sorted_tuples(const Relation& r, const std::vector<BaseType>& types,
                                               const SymbolTable& symbols) {
   std::vector<std::vector<Value>> rows;
-  rows.reserve(r.size());
-  for (TupleId id = 0; id < r.size(); ++id) {
-    const Value* t = r.tuple(id);
-    rows.emplace_back(t, t + r.arity());
+  if (const EquivalenceRelation* eq = equivalence_of(r)) {
+    rows = eq->pairs();  // the closure, not the stored tuples
+  } else {
+    rows.reserve(r.size());
+    for (TupleId id = 0; id < r.size(); ++id) {
+      const Value* t = r.tuple(id);
+      rows.emplace_back(t, t + r.arity());
+    }
   }
   std::sort(rows.begin(), rows.end(), TupleLess{types, symbols});
   return rows;
@@ -206,6 +211,7 @@ bool Engine::Impl::prepare() {
     if (s.has_rules) st.base = std::make_unique<Relation>(s.name, static_cast<std::uint32_t>(s.types.size()));
     rels.push_back(std::move(st));
   }
+  attach_insert_filters(analysis, relation_pointers());  // eqrel, choice-domain
   compiler = std::make_unique<PlanCompiler>(analysis, relation_pointers(), symbols);
   executor = std::make_unique<Executor>(relation_pointers(), symbols);
 
@@ -816,7 +822,7 @@ bool Engine::write_outputs(std::ostream& out) {
     std::uint32_t r = m.analysis.relation_index.at(d.relation);
     const RelationSchema& s = m.schema(r);
     if (d.kind == IoKind::PrintSize) {
-      out << s.name << "\t" << m.rels[r].data->size() << "\n";
+      out << s.name << "\t" << tuple_count(*m.rels[r].data) << "\n";
       continue;
     }
     std::string delimiter = "\t";

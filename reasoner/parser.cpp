@@ -644,7 +644,7 @@ class Parser {
         do {
           Token attr = expect(Tok::Ident, "an attribute name");
           expect(Tok::Colon, "':' and a type after the attribute name");
-          if (tok_.kind == Tok::LBracket) fail("record types are not supported by restock");
+          if (tok_.kind == Tok::LBracket) fail("a record type is declared with .type NAME = [...] and named here");
           Token type = expect(Tok::Ident, "a type name");
           decl.attributes.push_back(
               {attr.text, type.text, lexer_.at(type.line, type.column), lexer_.at(attr.line, attr.column)});
@@ -661,8 +661,35 @@ class Parser {
           next();
           continue;
         }
-        static const std::set<std::string> unsupported = {"eqrel", "choice"};
-        if (unsupported.count(tok_.text)) fail("relation qualifier '" + tok_.text + "' is not supported by restock");
+        if (tok_.text == "eqrel") {
+          decl.eqrel = true;
+          decl.qualifier_location = here();
+          next();
+          continue;
+        }
+        if (tok_.text == "choice" && next_is(Tok::Minus)) {
+          decl.qualifier_location = here();
+          next();
+          next();
+          if (tok_.kind != Tok::Ident || tok_.text != "domain") fail("expected 'choice-domain'");
+          next();
+          // choice-domain a, (b, c), ...: a comma followed by `name(` starts the next declaration.
+          do {
+            std::vector<std::string> domain;
+            if (tok_.kind == Tok::LParen) {
+              next();
+              do {
+                domain.push_back(expect(Tok::Ident, "an attribute name").text);
+              } while (tok_.kind == Tok::Comma && (next(), true));
+              expect(Tok::RParen, "')' to close the choice domain");
+            } else {
+              domain.push_back(expect(Tok::Ident, "an attribute name after choice-domain").text);
+            }
+            decl.choice_domains.push_back(std::move(domain));
+          } while (tok_.kind == Tok::Comma && !comma_starts_declaration() && (next(), true));
+          continue;
+        }
+        if (!next_is(Tok::LParen)) fail("unknown relation qualifier '" + tok_.text + "'");
         break;  // the next clause starts here
       }
       for (const auto& n : names) {
@@ -686,18 +713,50 @@ class Parser {
       t.supertypes.push_back(expect(Tok::Ident, "a base type after '<:'").text);
     } else if (tok_.kind == Tok::Eq) {
       next();
-      if (tok_.kind == Tok::LBracket) fail("record types are not supported by restock");
-      t.is_union = true;
-      t.supertypes.push_back(expect(Tok::Ident, "a type name").text);
-      if (tok_.kind == Tok::LParen) fail("algebraic data types are not supported by restock");
-      while (tok_.kind == Tok::Pipe) {
+      if (tok_.kind == Tok::LBracket) {
+        // A record type: [name: type, ...]
         next();
-        t.supertypes.push_back(expect(Tok::Ident, "a type name after '|'").text);
+        t.is_record = true;
+        t.fields = fields(Tok::RBracket, "']' to close the record type");
+      } else if (tok_.kind == Tok::Ident && next_is(Tok::LBrace)) {
+        // An algebraic data type: Branch {name: type, ...} | Branch {} | ...
+        t.is_adt = true;
+        do {
+          Token b = expect(Tok::Ident, "a branch name");
+          Branch branch;
+          branch.name = b.text;
+          branch.location = lexer_.at(b.line, b.column);
+          expect(Tok::LBrace, "'{' after the branch name");
+          branch.fields = fields(Tok::RBrace, "'}' to close the branch's fields");
+          t.branches.push_back(std::move(branch));
+        } while (tok_.kind == Tok::Pipe && (next(), true));
+      } else {
+        t.is_union = true;
+        t.supertypes.push_back(expect(Tok::Ident, "a type name").text);
+        while (tok_.kind == Tok::Pipe) {
+          next();
+          t.supertypes.push_back(expect(Tok::Ident, "a type name after '|'").text);
+        }
       }
     } else {
       fail("expected '<:' or '=' after the type name");
     }
     program_->types.push_back(std::move(t));
+  }
+
+  // name: type, ... up to `close` (consumed).
+  std::vector<Field> fields(Tok close, const char* what) {
+    std::vector<Field> out;
+    if (tok_.kind != close) {
+      do {
+        Token name = expect(Tok::Ident, "a field name");
+        expect(Tok::Colon, "':' and a type after the field name");
+        Token type = expect(Tok::Ident, "a type name");
+        out.push_back({name.text, type.text, lexer_.at(type.line, type.column)});
+      } while (tok_.kind == Tok::Comma && (next(), true));
+    }
+    expect(close, what);
+    return out;
   }
 
   void io_directive(const std::string& word) {
@@ -850,6 +909,14 @@ class Parser {
       }
     }
     return paren_subbody_[key];
+  }
+
+  // With tok_ at ',': whether `name(` follows (another relation of the same .decl).
+  bool comma_starts_declaration() {
+    Lexer probe = lexer_;
+    Token a = probe.next();
+    Token b = probe.next();
+    return a.kind == Tok::Ident && (b.kind == Tok::LParen || b.kind == Tok::Comma);
   }
 
   // With tok_ at '(': whether the token after the matching ')' continues an expression.
@@ -1112,9 +1179,46 @@ class Parser {
         return inner;
       }
       case Tok::Ident: return primary_from_ident(next());
-      case Tok::Dollar: fail("autoincrement '$' is not supported by restock");
-      case Tok::At: fail("user-defined functors '@name' are not supported by restock");
-      case Tok::LBracket: fail("records '[...]' are not supported by restock");
+      case Tok::Dollar: {
+        // An ADT value: $Branch(args) or $Branch.
+        next();
+        if (tok_.kind != Tok::Ident) fail("expected a branch name after '$' (an ADT constructor such as $Leaf(1))");
+        Expr call;
+        call.kind = Expr::Kind::Call;
+        call.functor = Functor::Adt;
+        call.location = at;
+        call.text = next().text;
+        if (tok_.kind == Tok::LParen) {
+          next();
+          if (tok_.kind != Tok::RParen) {
+            do {
+              call.args.push_back(expression());
+            } while (tok_.kind == Tok::Comma && (next(), true));
+          }
+          expect(Tok::RParen, "')' to close the constructor's arguments");
+        }
+        return call;
+      }
+      case Tok::At: {
+        next();
+        std::string name = tok_.kind == Tok::Ident ? tok_.text : "";
+        fail_at(at, "user-defined functor '@" + name + "' is not supported: restock does not call C code");
+      }
+      case Tok::LBracket: {
+        // A record: [a, b, ...]
+        next();
+        Expr call;
+        call.kind = Expr::Kind::Call;
+        call.functor = Functor::Record;
+        call.location = at;
+        if (tok_.kind != Tok::RBracket) {
+          do {
+            call.args.push_back(expression());
+          } while (tok_.kind == Tok::Comma && (next(), true));
+        }
+        expect(Tok::RBracket, "']' to close the record");
+        return call;
+      }
       default: fail("expected an expression, found " + describe(tok_));
     }
   }
@@ -1182,6 +1286,11 @@ class Parser {
     v.kind = Expr::Kind::Variable;
     v.text = name.text;
     v.location = at;
+    if (name.text == "nil") {
+      v.kind = Expr::Kind::Call;
+      v.functor = Functor::Nil;
+      v.text.clear();
+    }
     return v;
   }
 

@@ -1,5 +1,7 @@
 #include "reasoner/plan.h"
 
+#include "reasoner/eqrel.h"
+
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -69,6 +71,17 @@ struct PlanCompiler::Scope {
     return true;
   }
 
+  /// A record pattern can be matched once everything in it but its variables is ready.
+  bool pattern_ready(const Expr& e) const {
+    if (e.kind == Expr::Kind::Variable || e.kind == Expr::Kind::Wildcard) return true;
+    if (e.kind == Expr::Kind::Call && (e.functor == Functor::Record || e.functor == Functor::Adt)) {
+      for (const auto& a : e.args)
+        if (!pattern_ready(a)) return false;
+      return true;
+    }
+    return ready(e);
+  }
+
   std::uint32_t slot(const std::string& name, Plan& plan) {
     auto it = slots.find(name);
     if (it == slots.end()) it = slots.emplace(name, plan.slot_count++).first;
@@ -96,9 +109,14 @@ CExpr PlanCompiler::compile_expr(const Expr& e, Scope& scope, std::vector<Step>&
         c.value = static_cast<Value>(static_cast<std::uint64_t>(e.integer));
       return c;
     case Expr::Kind::Call:
+      if (e.functor == Functor::Nil) {
+        c.value = 0;
+        return c;
+      }
       c.op = CExpr::Op::Call;
       c.functor = e.functor;
       for (const auto& a : e.args) c.args.push_back(compile_expr(a, scope, out, plan));
+      if (e.functor == Functor::Record || e.functor == Functor::Adt) c.value = record_shape(e);
       return c;
     case Expr::Kind::Aggregate: {
       const Aggregate& a = *e.aggregate;
@@ -137,6 +155,56 @@ CExpr PlanCompiler::compile_expr(const Expr& e, Scope& scope, std::vector<Step>&
   return c;
 }
 
+PlanCompiler::PlanCompiler(const Analysis& analysis, std::vector<Relation*> relations, SymbolTable& symbols)
+    : analysis_(analysis), relations_(std::move(relations)), symbols_(symbols) {
+  for (const auto& [name, info] : analysis_.types.branches()) {
+    RecordShape shape;
+    shape.kind = RecordShape::Kind::Branch;
+    shape.name = name;
+    for (const auto& f : info.fields) shape.fields.push_back(analysis_.types.base(f.type));
+    symbols_.shape(shape);
+  }
+}
+
+std::uint32_t PlanCompiler::record_shape(const Expr& e) {
+  RecordShape shape;
+  if (e.functor == Functor::Adt) {
+    shape.kind = RecordShape::Kind::Branch;
+    shape.name = e.text;
+  }
+  for (const auto& a : e.args) shape.fields.push_back(a.type);
+  return symbols_.shape(shape);
+}
+
+namespace {
+
+bool is_pattern(const Expr& e) {
+  return e.kind == Expr::Kind::Call && (e.functor == Functor::Record || e.functor == Functor::Adt);
+}
+
+}  // namespace
+
+CExpr PlanCompiler::compile_pattern(const Expr& e, Scope& scope, std::vector<Step>& out, Plan& plan) {
+  if (e.kind == Expr::Kind::Variable && !scope.bound.count(e.text)) {
+    CExpr c;
+    c.op = CExpr::Op::Bind;
+    c.type = e.type;
+    c.slot = scope.slot(e.text, plan);
+    scope.bound.insert(e.text);
+    return c;
+  }
+  if (is_pattern(e) && !scope.ready(e)) {
+    CExpr c;
+    c.op = CExpr::Op::Call;
+    c.type = e.type;
+    c.functor = e.functor;
+    for (const auto& a : e.args) c.args.push_back(compile_pattern(a, scope, out, plan));
+    c.value = record_shape(e);
+    return c;
+  }
+  return compile_expr(e, scope, out, plan);
+}
+
 Step PlanCompiler::compile_atom(const Literal& l, Scope& scope, int atom_pos, std::vector<Step>& out, Plan& plan,
                                 std::vector<PendingEquality>* pending) {
   const Atom& atom = l.atom;
@@ -170,7 +238,15 @@ Step PlanCompiler::compile_atom(const Literal& l, Scope& scope, int atom_pos, st
     s.key.push_back(compile_expr(e, scope, out, plan));
   }
   bool negative = l.kind == Literal::Kind::Negative;
-  if (s.key_columns.size() == r.arity()) {
+  if (const EquivalenceRelation* eq = equivalence_of(r)) {
+    // Read from the classes: no index on the stored tuples.
+    s.kind = Step::Kind::Equivalence;
+    s.equivalence = eq;
+    s.eq_mode = negative                            ? Step::Kind::Negation
+                : s.key_columns.size() == r.arity() ? Step::Kind::Probe
+                : !s.key_columns.empty()            ? Step::Kind::Lookup
+                                                    : Step::Kind::Scan;
+  } else if (s.key_columns.size() == r.arity()) {
     s.kind = negative ? Step::Kind::Negation : Step::Kind::Probe;
   } else if (!s.key_columns.empty()) {
     s.kind = negative ? Step::Kind::Negation : Step::Kind::Lookup;
@@ -210,6 +286,19 @@ void PlanCompiler::schedule(const std::vector<Literal>& body, Scope& scope, std:
       progress = false;
       for (std::size_t k = 0; k < pending.size();) {
         if (!scope.ready(*pending[k].expr)) {
+          if (is_pattern(*pending[k].expr) && scope.pattern_ready(*pending[k].expr)) {
+            // A record pattern in an atom's column: match the column's value, binding its variables.
+            Step s;
+            s.kind = Step::Kind::Unpack;
+            s.lhs.op = CExpr::Op::Slot;
+            s.lhs.type = BaseType::Record;
+            s.lhs.slot = pending[k].slot;
+            s.expr = compile_pattern(*pending[k].expr, scope, out, plan);
+            out.push_back(std::move(s));
+            pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
+            progress = true;
+            continue;
+          }
           ++k;
           continue;
         }
@@ -299,7 +388,20 @@ void PlanCompiler::schedule(const std::vector<Literal>& body, Scope& scope, std:
               out.push_back(std::move(s));
               done = true;
             } else {
-              done = assign(l.lhs, l.rhs) || assign(l.rhs, l.lhs);
+              // `V = [X, Y]` with V bound: match V's value, binding X and Y.
+              auto unpack = [&](const Expr& value, const Expr& pattern) {
+                if (l.op != CompareOp::Eq || !is_pattern(pattern) || !scope.ready(value) ||
+                    !scope.pattern_ready(pattern))
+                  return false;
+                Step s;
+                s.kind = Step::Kind::Unpack;
+                s.literal = &l;
+                s.lhs = compile_expr(value, scope, out, plan);
+                s.expr = compile_pattern(pattern, scope, out, plan);
+                out.push_back(std::move(s));
+                return true;
+              };
+              done = assign(l.lhs, l.rhs) || assign(l.rhs, l.lhs) || unpack(l.lhs, l.rhs) || unpack(l.rhs, l.lhs);
             }
             break;
           }
@@ -576,9 +678,114 @@ bool Executor::run_steps(const std::vector<Step>& steps, std::size_t i, Sink& si
       return run_steps(steps, i + 1, sink);
     }
     case Step::Kind::Range: return run_range(steps, i, sink);
+    case Step::Kind::Equivalence: return run_equivalence(steps, i, sink);
+    case Step::Kind::Unpack: {
+      Value v;
+      if (!eval(s.lhs, v) || !match(s.expr, v)) return true;
+      return run_steps(steps, i + 1, sink);
+    }
     case Step::Kind::Fail: return true;
   }
   return true;
+}
+
+// An atom of an eqrel relation, read from its classes: the whole closure, whatever the id range
+// (a superset of a delta is still correct, and the stored tuples grow whenever the closure does).
+bool Executor::run_equivalence(const std::vector<Step>& steps, std::size_t i, Sink& sink) {
+  const Step& s = steps[i];
+  const EquivalenceRelation& eq = *s.equivalence;
+  using EQ = EquivalenceRelation;
+  Value key[2] = {0, 0};
+  if (!eval_key(s, key)) return true;
+  Value t[2];
+  if (s.atom >= 0) matched_[s.atom] = kNoTuple;
+  auto row = [&](Value a, Value b) {
+    t[0] = a;
+    t[1] = b;
+    return apply_actions(s, t);
+  };
+  switch (s.eq_mode) {
+    case Step::Kind::Negation: {
+      bool present;
+      if (s.key_columns.size() == 2) {
+        std::uint32_t a = eq.index_of(key[0]), b = eq.index_of(key[1]);
+        present = a != EQ::kNone && b != EQ::kNone && eq.same_class(a, b);
+      } else if (s.key_columns.size() == 1) {
+        present = eq.index_of(key[0]) != EQ::kNone;
+      } else {
+        present = eq.element_count() > 0;
+      }
+      return present ? true : run_steps(steps, i + 1, sink);
+    }
+    case Step::Kind::Probe: {
+      std::uint32_t a = eq.index_of(key[0]), b = eq.index_of(key[1]);
+      if (a == EQ::kNone || b == EQ::kNone || !eq.same_class(a, b)) return true;
+      return run_steps(steps, i + 1, sink);
+    }
+    case Step::Kind::Lookup: {
+      std::uint32_t a = eq.index_of(key[0]);
+      if (a == EQ::kNone) return true;
+      bool first = s.key_columns[0] == 0;
+      std::uint32_t j = a;
+      do {
+        if (first ? row(key[0], eq.value(j)) : row(eq.value(j), key[0])) {
+          if (!run_steps(steps, i + 1, sink)) return false;
+          if (s.first_only) break;
+        }
+        j = eq.next(j);
+      } while (j != a);
+      return true;
+    }
+    default: {
+      std::uint32_t n = eq.element_count();
+      for (std::uint32_t a = 0; a < n; ++a) {
+        std::uint32_t j = a;
+        do {
+          if (row(eq.value(a), eq.value(j))) {
+            if (!run_steps(steps, i + 1, sink)) return false;
+            if (s.first_only) return true;
+          }
+          j = eq.next(j);
+        } while (j != a);
+      }
+      return true;
+    }
+  }
+}
+
+// Matches a value against a record pattern: records by shape (an ADT's branch) and fields,
+// Bind slots take the field's value, anything else is evaluated and compared.
+bool Executor::match(const CExpr& p, Value v) {
+  switch (p.op) {
+    case CExpr::Op::Bind: slots_[p.slot] = v; return true;
+    case CExpr::Op::Undefined: return true;  // `_`
+    case CExpr::Op::Call:
+      if (p.functor == Functor::Record || p.functor == Functor::Adt) {
+        if (!symbols_.is_record(v)) return false;
+        std::uint32_t shape = symbols_.record_shape(v);
+        if (p.functor == Functor::Adt ? shape != p.value
+                                      : symbols_.shape_info(shape).kind != RecordShape::Kind::Record ||
+                                            symbols_.shape_info(shape).fields.size() != p.args.size())
+          return false;
+        // The fields are copied: matching may intern records, which moves the table.
+        Value small[8];
+        std::vector<Value> big;
+        Value* f = small;
+        if (p.args.size() > 8) {
+          big.resize(p.args.size());
+          f = big.data();
+        }
+        std::copy(symbols_.record_fields(v), symbols_.record_fields(v) + p.args.size(), f);
+        for (std::size_t j = 0; j < p.args.size(); ++j)
+          if (!match(p.args[j], f[j])) return false;
+        return true;
+      }
+      break;
+    default: break;
+  }
+  Value x;
+  if (!eval(p, x)) return false;
+  return compare(CompareOp::Eq, p.type, x, v);
 }
 
 // range(from, to[, step]): from, from + step, ... while short of `to`; without a step, 1 or -1
@@ -678,6 +885,7 @@ bool Executor::eval(const CExpr& e, Value& out) {
     case CExpr::Op::Slot: out = slots_[e.slot]; return true;
     case CExpr::Op::Call: return call(e, out);
     case CExpr::Op::Undefined: return false;
+    case CExpr::Op::Bind: out = slots_[e.slot]; return true;
   }
   return false;
 }
@@ -711,7 +919,8 @@ bool Executor::call(const CExpr& e, Value& out) {
   Value a[3];
   std::size_t n = e.args.size();
   // Functors of any arity (cat, min, max) evaluate their arguments themselves, each once.
-  bool variadic = e.functor == Functor::Cat || e.functor == Functor::Min || e.functor == Functor::Max;
+  bool variadic = e.functor == Functor::Cat || e.functor == Functor::Min || e.functor == Functor::Max ||
+                  e.functor == Functor::Record || e.functor == Functor::Adt;
   if (!variadic) {
     if (n > 3) return false;
     for (std::size_t i = 0; i < n; ++i)
@@ -823,7 +1032,8 @@ bool Executor::call(const CExpr& e, Value& out) {
       switch (e.operand_type) {
         case BaseType::Symbol: return parse_value(symbols_.text(a[0]), BaseType::Number, symbols_, out);
         case BaseType::Number: out = a[0]; return true;
-        case BaseType::Unsigned: out = a[0]; return true;
+        case BaseType::Unsigned:
+        case BaseType::Record: out = a[0]; return true;
         case BaseType::Float: {
           float f = as_float(a[0]);
           if (!(f >= -2147483648.0f && f < 2147483648.0f)) return false;
@@ -857,6 +1067,21 @@ bool Executor::call(const CExpr& e, Value& out) {
       }
     case Functor::Ord: out = a[0]; return true;
     case Functor::Range: return false;  // a generator: run_range
+    case Functor::Record:
+    case Functor::Adt: {
+      Value small[8];
+      std::vector<Value> big;
+      Value* f = small;
+      if (n > 8) {
+        big.resize(n);
+        f = big.data();
+      }
+      for (std::size_t i = 0; i < n; ++i)
+        if (!eval(e.args[i], f[i])) return false;
+      out = symbols_.record(e.value, f);
+      return true;
+    }
+    case Functor::Nil: out = 0; return true;
     case Functor::Autoinc: out = from_number(static_cast<std::int32_t>(autoinc_++)); return true;
     default: {
       if (!is_math_functor(e.functor)) return false;

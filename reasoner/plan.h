@@ -23,7 +23,8 @@ namespace restock::reasoner {
 
 /// A compiled expression.
 struct CExpr {
-  enum class Op : std::uint8_t { Const, Slot, Call, Undefined };
+  // Bind: in a record pattern (Step::Unpack), the slot takes the matched field's value.
+  enum class Op : std::uint8_t { Const, Slot, Call, Undefined, Bind };
   Op op = Op::Const;
   BaseType type = BaseType::Number;
   BaseType operand_type = BaseType::Number;
@@ -41,7 +42,21 @@ struct ColumnAction {
 };
 
 struct Step {
-  enum class Kind : std::uint8_t { Scan, Lookup, Probe, Negation, Filter, Assign, Aggregate, Range, Fail };
+  // Equivalence: an atom of an eqrel relation, read from its classes (eqrel.h): `eq_mode` says
+  // whether it is a Scan, Lookup, Probe or Negation.
+  enum class Kind : std::uint8_t {
+    Scan,
+    Lookup,
+    Probe,
+    Negation,
+    Filter,
+    Assign,
+    Aggregate,
+    Range,
+    Unpack,
+    Equivalence,
+    Fail
+  };
   Kind kind = Kind::Fail;
   // Scan / Lookup / Probe / Negation
   std::uint32_t relation = 0;
@@ -54,6 +69,7 @@ struct Step {
   ast::CompareOp op = ast::CompareOp::Eq;
   BaseType compare_type = BaseType::Number;
   CExpr lhs, rhs;
+  // Unpack: the value of `lhs` matched against the record pattern `expr`, binding its Bind slots.
   // Assign; Range: `slot` takes each value of `expr`, a range(...) call
   std::uint32_t slot = 0;
   CExpr expr;
@@ -65,6 +81,8 @@ struct Step {
   // Scan / Lookup binding nothing (`e(_)`, `e(X, _)` with X bound): an existence check, the rest
   // of the plan runs for the first match only.
   bool first_only = false;
+  Kind eq_mode = Kind::Scan;
+  const class EquivalenceRelation* equivalence = nullptr;
   // Where it came from (the literal), for explanations.
   const ast::Literal* literal = nullptr;
 };
@@ -83,8 +101,8 @@ struct Plan {
 /// Compiles clause bodies against the relations they read. Creates the indexes the plans need.
 class PlanCompiler {
  public:
-  PlanCompiler(const Analysis& analysis, std::vector<Relation*> relations, SymbolTable& symbols)
-      : analysis_(analysis), relations_(std::move(relations)), symbols_(symbols) {}
+  /// Registers the shapes of the program's ADT branches, so that fact files can name them.
+  PlanCompiler(const Analysis& analysis, std::vector<Relation*> relations, SymbolTable& symbols);
 
   /// A plan for a rule; `delta_atom` (position among positive atoms) is placed first.
   Plan compile_rule(const ast::Clause& clause, int delta_atom);
@@ -105,6 +123,9 @@ class PlanCompiler {
   void schedule(const std::vector<ast::Literal>& body, Scope& scope, std::vector<Step>& out, int delta_atom,
                 bool number_atoms, Plan& plan);
   CExpr compile_expr(const ast::Expr& e, Scope& scope, std::vector<Step>& out, Plan& plan);
+  /// A record pattern: unbound variables become Bind slots (and are bound from then on).
+  CExpr compile_pattern(const ast::Expr& e, Scope& scope, std::vector<Step>& out, Plan& plan);
+  std::uint32_t record_shape(const ast::Expr& e);
   Step compile_atom(const ast::Literal& l, Scope& scope, int atom_pos, std::vector<Step>& out, Plan& plan,
                     std::vector<PendingEquality>* pending = nullptr);
 
@@ -151,6 +172,8 @@ class Executor {
   bool eval_key(const Step& s, Value* key);
   bool call(const CExpr& e, Value& out);
   bool run_range(const std::vector<Step>& steps, std::size_t i, Sink& sink);
+  bool match(const CExpr& pattern, Value v);
+  bool run_equivalence(const std::vector<Step>& steps, std::size_t i, Sink& sink);
 
   std::vector<Relation*> relations_;
   SymbolTable& symbols_;

@@ -94,6 +94,10 @@ bool Relation::insert(const Value* values, TupleId* id_out) {
     }
     pos = (pos + 1) & mask;
   }
+  if (filter_ && !filter_->admit(values)) {
+    if (id_out) *id_out = kNoTuple;
+    return false;
+  }
   TupleId id = size_;
   append(values);
   set_[pos] = id;
@@ -173,6 +177,7 @@ TupleId Relation::lookup(std::uint32_t index, const Value* key) const {
 }
 
 void Relation::clear() {
+  if (filter_) filter_->reset();
   size_ = 0;
   chunks_.clear();
   set_.clear();
@@ -191,6 +196,7 @@ std::size_t Relation::memory_bytes() const {
   std::size_t bytes = chunks_.size() * (static_cast<std::size_t>(width_) << kChunkBits) * sizeof(Value);
   bytes += set_.capacity() * sizeof(TupleId);
   for (const auto& ix : indexes_) bytes += (ix->slots_.capacity() + ix->next_.capacity()) * sizeof(TupleId);
+  if (filter_) bytes += filter_->memory_bytes();
   return bytes;
 }
 

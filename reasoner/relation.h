@@ -33,6 +33,18 @@ class ColumnIndex {
   std::size_t keys_ = 0;
 };
 
+/// Decides which new tuples a relation admits, for relations whose meaning is more than a set of
+/// tuples: an equivalence relation (eqrel.h) stores only the tuples that join two classes, a
+/// choice-domain relation only the first tuple per key. Called for tuples not yet stored.
+class InsertFilter {
+ public:
+  virtual ~InsertFilter() = default;
+  virtual bool admit(const Value* tuple) = 0;
+  /// The relation was cleared.
+  virtual void reset() = 0;
+  virtual std::size_t memory_bytes() const = 0;
+};
+
 class Relation {
  public:
   Relation(std::string name, std::uint32_t arity);
@@ -76,6 +88,10 @@ class Relation {
   /// Bytes held by the storage and its indexes (for statistics).
   std::size_t memory_bytes() const;
 
+  /// Makes insert() ask `filter` first (see InsertFilter); the relation owns it.
+  void set_insert_filter(std::unique_ptr<InsertFilter> filter) { filter_ = std::move(filter); }
+  InsertFilter* insert_filter() const { return filter_.get(); }
+
  private:
   static constexpr std::uint32_t kChunkBits = 14;
   static constexpr std::uint32_t kChunkMask = (1u << kChunkBits) - 1;
@@ -97,6 +113,7 @@ class Relation {
   std::vector<TupleId> set_;  // open addressing over whole tuples; kNoTuple = empty
   std::vector<std::unique_ptr<ColumnIndex>> indexes_;
   std::uint64_t generation_ = 0;
+  std::unique_ptr<InsertFilter> filter_;
 };
 
 template <typename Keep>

@@ -26,6 +26,43 @@ bool SymbolTable::find(std::string_view text, Value& id) const {
   return true;
 }
 
+std::uint32_t SymbolTable::shape(const RecordShape& s) {
+  for (std::uint32_t i = 0; i < shapes_.size(); ++i)
+    if (shapes_[i].kind == s.kind && shapes_[i].name == s.name && shapes_[i].fields == s.fields) return i;
+  shapes_.push_back(s);
+  return static_cast<std::uint32_t>(shapes_.size() - 1);
+}
+
+bool SymbolTable::find_branch(std::string_view name, std::uint32_t& shape) const {
+  for (std::uint32_t i = 0; i < shapes_.size(); ++i)
+    if (shapes_[i].kind == RecordShape::Kind::Branch && shapes_[i].name == name) {
+      shape = i;
+      return true;
+    }
+  return false;
+}
+
+std::uint64_t SymbolTable::record_hash(std::uint32_t shape, const Value* fields, std::size_t n) const {
+  std::uint64_t h = 0x9e3779b97f4a7c15ULL ^ shape;
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ fields[i]) * 0xff51afd7ed558ccdULL;
+  return h ^ (h >> 29);
+}
+
+Value SymbolTable::record(std::uint32_t shape, const Value* fields) {
+  std::size_t n = shapes_[shape].fields.size();
+  std::uint64_t h = record_hash(shape, fields, n);
+  auto [lo, hi] = record_ids_.equal_range(h);
+  for (auto it = lo; it != hi; ++it) {
+    const RecordEntry& e = records_[it->second];
+    if (e.shape == shape && std::equal(fields, fields + n, record_data_.data() + e.offset)) return it->second;
+  }
+  Value id = static_cast<Value>(records_.size());
+  records_.push_back({shape, static_cast<std::uint32_t>(record_data_.size())});
+  record_data_.insert(record_data_.end(), fields, fields + n);
+  record_ids_.emplace(h, id);
+  return id;
+}
+
 namespace {
 
 // As Soufflé writes a float: nine significant digits (max_digits10 of a 32-bit float), so the
@@ -54,8 +91,124 @@ std::string format_value(Value v, BaseType type, const SymbolTable& symbols) {
     case BaseType::Number: return std::to_string(as_number(v));
     case BaseType::Unsigned: return std::to_string(v);
     case BaseType::Float: return format_float(as_float(v));
+    case BaseType::Record: return format_record(v, symbols);
   }
   return "?";
+}
+
+std::string format_record(Value v, const SymbolTable& symbols) {
+  if (!symbols.is_record(v)) return "nil";
+  const RecordShape& s = symbols.shape_info(symbols.record_shape(v));
+  const Value* f = symbols.record_fields(v);
+  std::string out;
+  if (s.kind == RecordShape::Kind::Branch) {
+    out = "$" + s.name;
+    if (s.fields.empty()) return out;
+    out += "(";
+  } else {
+    out = "[";
+  }
+  for (std::size_t i = 0; i < s.fields.size(); ++i) {
+    if (i) out += ", ";
+    out += format_value(f[i], s.fields[i], symbols);
+  }
+  return out + (s.kind == RecordShape::Kind::Branch ? ")" : "]");
+}
+
+namespace {
+
+struct RecordReader {
+  std::string_view text;
+  std::size_t pos = 0;
+  SymbolTable& symbols;
+
+  void blanks() {
+    while (pos < text.size() && text[pos] == ' ') ++pos;
+  }
+  // One field of the given type, up to ',' ')' or ']' (a symbol may be quoted).
+  std::string field(BaseType type, Value& out) {
+    blanks();
+    if (type == BaseType::Record) return value(out);
+    if (type == BaseType::Symbol && pos < text.size() && text[pos] == '"') {
+      std::string s;
+      ++pos;
+      while (pos < text.size() && text[pos] != '"') {
+        if (text[pos] == '\\' && pos + 1 < text.size()) ++pos;
+        s += text[pos++];
+      }
+      if (pos >= text.size()) return "has an unterminated string";
+      ++pos;
+      out = symbols.intern(s);
+      return "";
+    }
+    std::size_t b = pos;
+    int depth = 0;
+    while (pos < text.size() && !(depth == 0 && (text[pos] == ',' || text[pos] == ')' || text[pos] == ']'))) {
+      if (text[pos] == '(' || text[pos] == '[') ++depth;
+      if (text[pos] == ')' || text[pos] == ']') --depth;
+      ++pos;
+    }
+    std::string_view f = text.substr(b, pos - b);
+    while (!f.empty() && f.back() == ' ') f.remove_suffix(1);
+    std::string why;
+    if (!parse_value(f, type, symbols, out, &why)) return "has a field '" + std::string(f) + "' that " + why;
+    return "";
+  }
+  bool eat(char c) {
+    blanks();
+    if (pos < text.size() && text[pos] == c) {
+      ++pos;
+      return true;
+    }
+    return false;
+  }
+  std::string fields(std::uint32_t shape, char close, Value& out) {
+    const RecordShape& s = symbols.shape_info(shape);
+    std::vector<Value> values(s.fields.size());
+    for (std::size_t i = 0; i < s.fields.size(); ++i) {
+      if (i && !eat(',')) return "lacks a ',' between fields";
+      std::string why = field(symbols.shape_info(shape).fields[i], values[i]);
+      if (!why.empty()) return why;
+    }
+    if (!eat(close)) return std::string("lacks a closing '") + close + "' (or has too many fields)";
+    out = symbols.record(shape, values.data());
+    return "";
+  }
+  std::string value(Value& out) {
+    blanks();
+    if (text.substr(pos, 3) == "nil") {
+      pos += 3;
+      out = 0;
+      return "";
+    }
+    if (pos < text.size() && text[pos] == '$') {
+      std::size_t b = ++pos;
+      while (pos < text.size() && (std::isalnum(static_cast<unsigned char>(text[pos])) || text[pos] == '_')) ++pos;
+      std::string_view name = text.substr(b, pos - b);
+      std::uint32_t shape;
+      if (!symbols.find_branch(name, shape)) return "names no known branch '$" + std::string(name) + "'";
+      if (symbols.shape_info(shape).fields.empty()) {
+        Value none = 0;
+        out = symbols.record(shape, &none);
+        if (eat('(') && !eat(')')) return "has fields for '$" + std::string(name) + "', which has none";
+        return "";
+      }
+      if (!eat('(')) return "lacks '(' after '$" + std::string(name) + "'";
+      return fields(shape, ')', out);
+    }
+    return "is not a record value (records are read only as nil or $Branch(...))";
+  }
+};
+
+}  // namespace
+
+std::string read_record(std::string_view text, SymbolTable& symbols, Value& out) {
+  RecordReader r{text, 0, symbols};
+  std::string why = r.value(out);
+  if (!why.empty()) return why;
+  r.blanks();
+  if (r.pos != text.size()) return "has text after the value";
+  return "";
 }
 
 std::string format_display(Value v, BaseType type, const SymbolTable& symbols) {
@@ -158,7 +311,8 @@ std::string read_numeric(std::string_view text, BaseType type, Value& out) {
         out = from_float(negative ? -f : f);
         return "";
       }
-      case BaseType::Symbol: break;
+      case BaseType::Symbol:
+      case BaseType::Record: break;
     }
     return not_one;
   }
@@ -188,6 +342,11 @@ bool parse_value(std::string_view field, BaseType type, SymbolTable& symbols, Va
     out = symbols.intern(field);
     return true;
   }
+  if (type == BaseType::Record) {
+    std::string reason = read_record(field, symbols, out);
+    if (why) *why = reason;
+    return reason.empty();
+  }
   std::string reason = read_numeric(field, type, out);
   if (why) *why = reason;
   return reason.empty();
@@ -204,7 +363,8 @@ int compare_values(Value a, Value b, BaseType type, const SymbolTable& symbols) 
       auto x = as_number(a), y = as_number(b);
       return x < y ? -1 : x > y ? 1 : 0;
     }
-    case BaseType::Unsigned: return a < b ? -1 : a > b ? 1 : 0;
+    case BaseType::Unsigned:
+    case BaseType::Record: return a < b ? -1 : a > b ? 1 : 0;
     case BaseType::Float: {
       float x = as_float(a), y = as_float(b);
       return x < y ? -1 : x > y ? 1 : 0;

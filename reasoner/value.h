@@ -31,7 +31,19 @@ inline float as_float(Value v) {
   return f;
 }
 
-/// Interned strings: each distinct symbol gets a dense id, in order of first appearance.
+/// What a record value is: a record of a declared type (`[x: number, y: P]`), an anonymous record
+/// (written `[...]` where no declared type applies), or a branch of an algebraic data type.
+struct RecordShape {
+  enum class Kind : std::uint8_t { Record, Branch };
+  Kind kind = Kind::Record;
+  std::string name;              // record type, or branch name (written `$name(...)`)
+  std::vector<BaseType> fields;  // the base type of each field
+};
+
+/// Interned strings: each distinct symbol gets a dense id, in order of first appearance. Also
+/// holds the interned records (records and ADT values): each distinct (shape, fields) gets a dense
+/// id from 1 (0 is nil), so a record is one 32-bit value, equal records are equal values, and a
+/// value says what it is (its shape), which is how it is written and read.
 class SymbolTable {
  public:
   Value intern(std::string_view text);
@@ -40,7 +52,30 @@ class SymbolTable {
   const std::string& text(Value id) const { return *strings_[id]; }
   std::size_t size() const { return strings_.size(); }
 
+  /// The id of a shape equal to `shape` (registered on first use).
+  std::uint32_t shape(const RecordShape& shape);
+  const RecordShape& shape_info(std::uint32_t id) const { return shapes_[id]; }
+  /// The shape of the ADT branch named `name`, if one is registered.
+  bool find_branch(std::string_view name, std::uint32_t& shape) const;
+  /// The record with these fields (as many as the shape has), interned.
+  Value record(std::uint32_t shape, const Value* fields);
+  /// A record's shape and fields (not for nil, 0).
+  std::uint32_t record_shape(Value id) const { return records_[id].shape; }
+  const Value* record_fields(Value id) const { return record_data_.data() + records_[id].offset; }
+  bool is_record(Value id) const { return id != 0 && id < records_.size(); }
+  std::size_t record_count() const { return records_.size() - 1; }
+
  private:
+  struct RecordEntry {
+    std::uint32_t shape;
+    std::uint32_t offset;  // into record_data_
+  };
+  std::uint64_t record_hash(std::uint32_t shape, const Value* fields, std::size_t n) const;
+  std::vector<RecordShape> shapes_;
+  std::vector<RecordEntry> records_ = {{0, 0}};  // [0] is nil
+  std::vector<Value> record_data_;
+  std::unordered_multimap<std::uint64_t, Value> record_ids_;
+
   std::deque<std::string> storage_;
   std::vector<const std::string*> strings_;
   std::unordered_map<std::string_view, Value> ids_;
@@ -54,6 +89,11 @@ std::string format_value(Value v, BaseType type, const SymbolTable& symbols);
 std::string format_display(Value v, BaseType type, const SymbolTable& symbols);
 /// The value as it is written in a program (symbols quoted, floats as format_display).
 std::string format_literal(Value v, BaseType type, const SymbolTable& symbols);
+/// A record value as Soufflé writes it: `[1, a]` (fields as format_value writes them, symbols
+/// unquoted), `nil`, `$Branch(1, 2)`, `$Branch`.
+std::string format_record(Value v, const SymbolTable& symbols);
+/// Reads a record or ADT value written as format_record writes it; "" when it reads, else why not.
+std::string read_record(std::string_view text, SymbolTable& symbols, Value& out);
 /// Reads a numeric literal as a value of a number, unsigned or float column, by the one rule of
 /// programs and fact files (reasoner/README.md, "Numbers"): `-`? then decimal digits, `0x` hex or
 /// `0b` binary digits for any numeric column, or a decimal with a fraction and/or an exponent for a
