@@ -1,7 +1,9 @@
 #include "reasoner/parser.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <unordered_map>
@@ -321,6 +323,89 @@ bool is_builtin_functor(const std::string& name, Functor& f) {
   return false;
 }
 
+bool ident_start(char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; }
+bool ident_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
+
+// Object-like macros, as the C preprocessor Soufflé runs over programs has them: a line
+// `#define NAME text` defines NAME (the line itself becomes blank, so line numbers stay), and
+// every later NAME outside strings and comments is replaced by its text. Function-like macros
+// (`#define F(x) ...`) are left for the parser to report.
+std::string expand_defines(const std::string& text) {
+  if (text.find("#define") == std::string::npos) return text;
+  std::map<std::string, std::string> macros;
+  std::string out;
+  out.reserve(text.size());
+  bool in_comment = false;  // inside /* ... */
+  std::size_t pos = 0;
+  auto substitute = [&](const std::string& line) {
+    std::string result;
+    std::size_t i = 0;
+    while (i < line.size()) {
+      char c = line[i];
+      if (in_comment) {
+        if (c == '*' && i + 1 < line.size() && line[i + 1] == '/') {
+          in_comment = false;
+          result += "*/";
+          i += 2;
+        } else {
+          result += c;
+          ++i;
+        }
+      } else if (c == '/' && i + 1 < line.size() && line[i + 1] == '/') {
+        result += line.substr(i);
+        break;
+      } else if (c == '/' && i + 1 < line.size() && line[i + 1] == '*') {
+        in_comment = true;
+        result += "/*";
+        i += 2;
+      } else if (c == '"') {
+        std::size_t j = i + 1;
+        while (j < line.size() && line[j] != '"') j += line[j] == '\\' ? 2 : 1;
+        j = std::min(j + 1, line.size());
+        result += line.substr(i, j - i);
+        i = j;
+      } else if (ident_start(c) && (i == 0 || !ident_char(line[i - 1]))) {
+        std::size_t j = i;
+        while (j < line.size() && (ident_char(line[j]) || line[j] == '?')) ++j;
+        std::string word = line.substr(i, j - i);
+        auto it = macros.find(word);
+        result += it == macros.end() ? word : it->second;
+        i = j;
+      } else {
+        result += c;
+        ++i;
+      }
+    }
+    return result;
+  };
+  while (pos <= text.size()) {
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    std::string line = text.substr(pos, end - pos);
+    std::size_t b = line.find_first_not_of(" \t");
+    bool defined = false;
+    if (!in_comment && b != std::string::npos && line.compare(b, 7, "#define") == 0) {
+      std::size_t n = line.find_first_not_of(" \t", b + 7);
+      if (n != std::string::npos && n > b + 7 && ident_start(line[n])) {
+        std::size_t e = n;
+        while (e < line.size() && ident_char(line[e])) ++e;
+        if (e >= line.size() || line[e] != '(') {
+          std::string body = e < line.size() ? line.substr(e) : "";
+          std::size_t bb = body.find_first_not_of(" \t");
+          body = bb == std::string::npos ? "" : body.substr(bb);
+          while (!body.empty() && (body.back() == ' ' || body.back() == '\t' || body.back() == '\r')) body.pop_back();
+          macros[line.substr(n, e - n)] = substitute(body);
+          defined = true;
+        }
+      }
+    }
+    out += defined ? "" : substitute(line);
+    if (end < text.size()) out += '\n';
+    pos = end + 1;
+  }
+  return out;
+}
+
 std::string read_whole_file(const std::string& path, bool& ok) {
   std::ifstream in(path, std::ios::binary);
   ok = static_cast<bool>(in);
@@ -446,7 +531,8 @@ class Parser {
     if (word != "include") {
       lexer_.rest_of_line();
       tok_ = lexer_.next();
-      fail_at(at, "preprocessor directive '#" + word + "' is not supported (only #include)");
+      if (word == "define") fail_at(at, "function-like macros are not supported (only #include and #define NAME text)");
+      fail_at(at, "preprocessor directive '#" + word + "' is not supported (only #include and #define NAME text)");
     }
     if (tok_.kind != Tok::String) fail("expected a quoted file name after #include");
     Token name = next();
@@ -473,7 +559,8 @@ class Parser {
       diag_.remember_source(*file, text);
       program_->files.push_back(*file);
       active_.insert(canonical);
-      Parser inner(text, file, *program_, diag_, options_, active_);
+      std::string expanded = expand_defines(text);
+      Parser inner(expanded, file, *program_, diag_, options_, active_);
       inner.parse_program();
       active_.erase(canonical);
       return;
@@ -1385,7 +1472,8 @@ bool parse_string(const std::string& text, const std::string& name, Program& pro
   std::set<std::string> active;
   std::error_code ec;
   active.insert(std::filesystem::weakly_canonical(name, ec).string());
-  Parser p(text, file, program, diag, options, active);
+  std::string expanded = expand_defines(text);
+  Parser p(expanded, file, program, diag, options, active);
   p.parse_program();
   return diag.error_count() == errors;
 }
