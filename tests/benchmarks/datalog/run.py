@@ -218,6 +218,69 @@ def ensure_graphs(gen, work, names):
         shutil.rmtree(scratch, ignore_errors=True)
 
 
+# --------------------------------------------------------------------------- eqrel case
+
+EQREL_ELEMENTS = 1_000_000
+EQREL_CLASSES = 1_000
+
+EQREL_BASE = """.decl e(x: number, y: number)
+.input e
+.printsize e
+"""
+EQREL_PROGRAM = EQREL_BASE + """.decl eq(x: number, y: number) eqrel
+eq(X, Y) :- e(X, Y).
+.decl class_root(x: number)
+class_root(X) :- e(X, _), X < %d, eq(X, X).
+.printsize eq
+.printsize class_root
+""" % EQREL_CLASSES
+
+
+def eqrel_case(restock, work, timeout, run_dir):
+    """An equivalence of EQREL_ELEMENTS elements closing into EQREL_CLASSES classes: element i
+    is paired with i + EQREL_CLASSES (about 10^6 pairs), so the closure has
+    EQREL_CLASSES * (EQREL_ELEMENTS / EQREL_CLASSES)^2 = 10^9 pairs. Memory per element is the peak
+    RSS of the run with the eqrel minus that of the same input without it, over the elements."""
+    folder = work / "eqrel-1m-1k"
+    facts = folder / "e.facts"
+    if not facts.is_file():
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = folder / "e.facts.tmp"
+        with open(tmp, "w") as f:
+            for i in range(EQREL_ELEMENTS - EQREL_CLASSES):
+                f.write(f"{i}\t{i + EQREL_CLASSES}\n")
+        os.replace(tmp, facts)
+    (folder / "base.dl").write_text(EQREL_BASE)
+    (folder / "eqrel.dl").write_text(EQREL_PROGRAM)
+    per_class = EQREL_ELEMENTS // EQREL_CLASSES
+    expected = {"e": EQREL_ELEMENTS - EQREL_CLASSES, "eq": EQREL_CLASSES * per_class * per_class,
+                "class_root": EQREL_CLASSES}
+    runs = {}
+    for name in ("base", "eqrel"):
+        cmd = [restock, "reason", str(folder / (name + ".dl")), "-F", str(folder)]
+        log(f"  restock eqrel case ({name}): {' '.join(cmd)}")
+        runs[name] = run_measured(cmd, timeout, run_dir)
+    r = runs["eqrel"]
+    sizes = parse_sizes(PRINTSIZE_RE, r["stdout"])
+    ok = r["rc"] == 0 and not r["timed_out"] and all(sizes.get(k) == v for k, v in expected.items())
+    extra_kb = r["maxrss_kb"] - runs["base"]["maxrss_kb"]
+    return {
+        "elements": EQREL_ELEMENTS, "classes": EQREL_CLASSES, "pairs_in": expected["e"],
+        "closure_pairs": sizes.get("eq"), "expected_closure_pairs": expected["eq"], "ok": ok,
+        "wall": r["wall"], "cpu": r["cpu"], "maxrss_mb": r["maxrss_kb"] / 1024,
+        "base_maxrss_mb": runs["base"]["maxrss_kb"] / 1024,
+        "bytes_per_element": extra_kb * 1024 / EQREL_ELEMENTS,
+    }
+
+
+def render_eqrel(e):
+    return (f"eqrel: {e['elements']} elements, {e['pairs_in']} pairs in, {e['classes']} classes, "
+            f"closure {e['closure_pairs']} pairs (expected {e['expected_closure_pairs']}): "
+            f"{'ok' if e['ok'] else 'WRONG'}; wall {e['wall']:.2f} s, CPU {e['cpu']:.2f} s, "
+            f"peak RSS {e['maxrss_mb']:.1f} MB ({e['base_maxrss_mb']:.1f} MB without the eqrel), "
+            f"{e['bytes_per_element']:.1f} bytes per element")
+
+
 # --------------------------------------------------------------------------- benchmark
 
 def median_or_none(values):
@@ -318,6 +381,8 @@ def main(argv=None):
     ap.add_argument("--no-clingo", action="store_true", help="do not run clingo")
     ap.add_argument("--json", metavar="FILE", help="also write machine-readable results to FILE")
     ap.add_argument("--markdown", action="store_true", help="also print the table as markdown")
+    ap.add_argument("--eqrel", action="store_true",
+                    help="also run the eqrel case (10^6 pairs closing into 10^3 classes; restock only)")
     ap.add_argument("--check-targets", action="store_true",
                     help="exit 3 if the performance targets in README.md are not met")
     args = ap.parse_args(argv)
@@ -392,8 +457,13 @@ def main(argv=None):
         "rss_floor_mb": round(floor_mb, 1),
     }
     targets = evaluate_targets(results)
+    eqrel = eqrel_case(restock, work, args.timeout, run_dir) if args.eqrel else None
+    if eqrel:
+        meta["eqrel"] = eqrel
 
     print(render_text(results))
+    if eqrel:
+        print(render_eqrel(eqrel))
     print()
     print(render_targets(targets))
     if args.markdown:
@@ -406,6 +476,9 @@ def main(argv=None):
         log(f"wrote {args.json}")
 
     failed = [r for r in results if not r["ok"]]
+    if eqrel and not eqrel["ok"]:
+        log("FAILED: the eqrel case")
+        return 1
     if failed:
         log("FAILED: " + ", ".join(f"{r['program']}:{r['instance']} ({r['problem']})" for r in failed))
         return 1
