@@ -12,6 +12,7 @@ packages=(
   libeigen3-dev libsuitesparse-dev libsimbody-dev liburdfdom-dev libapriltag-dev
   libopencv-dev libosmesa6-dev libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libedit-dev libpng-dev gringo clang
+  libsqlite3-dev sqlite3 zlib1g-dev
 )
 
 missing=()

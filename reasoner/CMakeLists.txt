@@ -5,6 +5,7 @@ add_library(restock_reasoner
   diagnostics.cpp
   engine.cpp
   eqrel.cpp
+  io_formats.cpp
   parser.cpp
   plan.cpp
   regex.cpp
@@ -12,7 +13,9 @@ add_library(restock_reasoner
   value.cpp
 )
 target_include_directories(restock_reasoner PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(restock_reasoner PRIVATE restock_warnings)
+find_package(SQLite3 REQUIRED)  # libsqlite3-dev: IO=sqlite
+find_package(ZLIB REQUIRED)     # zlib1g-dev: compress=true
+target_link_libraries(restock_reasoner PRIVATE restock_warnings SQLite::SQLite3 ZLIB::ZLIB)
 
 # The store's knowledge base: manifest, world description and product list loaded into an Engine.
 find_package(yaml-cpp REQUIRED)

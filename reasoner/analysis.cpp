@@ -1098,12 +1098,17 @@ void check_directives(Program& program, Analysis& a, Diagnostics& diag) {
                                                              : "printsize"));
       continue;
     }
-    static const std::set<std::string> known = {"IO", "filename", "delimiter", "headers"};
+    static const std::set<std::string> known = {"IO", "filename", "delimiter", "headers", "dbname", "name", "compress"};
     for (const auto& [k, v] : d.params) {
       if (!known.count(k)) {
-        diag.error(d.location, "unknown parameter '" + k + "' (restock knows IO, filename, delimiter, headers)");
-      } else if (k == "IO" && v != "file" && v != "stdout" && v != "stdin") {
-        diag.error(d.location, "unsupported IO type '" + v + "' (restock knows file, stdin, stdout)");
+        diag.error(d.location, "unknown parameter '" + k +
+                                   "' (restock knows IO, filename, delimiter, headers, compress, dbname, name)");
+      } else if (k == "IO" && v != "file" && v != "stdout" && v != "stdin" && v != "sqlite") {
+        diag.error(d.location, "unsupported IO type '" + v + "' (restock knows file, stdin, stdout, sqlite)");
+      } else if (k == "IO" && v == "sqlite" && !d.param("dbname")) {
+        diag.error(d.location, "IO=sqlite needs dbname=FILE (the database)");
+      } else if (k == "compress" && v == "true" && d.kind != IoKind::Input) {
+        diag.error(d.location, "compress=true is read on input only");
       } else if (k == "delimiter" && v.empty()) {
         diag.error(d.location, "the delimiter must not be empty");
       }

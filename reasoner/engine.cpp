@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "reasoner/eqrel.h"
+#include "reasoner/io_formats.h"
 #include "reasoner/plan.h"
 #include "reasoner/relation.h"
 
@@ -178,6 +179,7 @@ struct Engine::Impl {
   bool prepare();
   bool read_inputs();
   bool read_fact_file(std::uint32_t r, const IoDirective& d);
+  bool read_sqlite_input(std::uint32_t r, const IoDirective& d);
   void compile();
   void evaluate_stratum(std::size_t index);
   bool evaluate();
@@ -275,9 +277,10 @@ bool Engine::Impl::read_fact_file(std::uint32_t r, const IoDirective& d) {
   std::string delimiter = "\t";
   if (const std::string* p = d.param("delimiter")) delimiter = *p;
   std::string path;
-  std::unique_ptr<std::ifstream> file;
+  std::unique_ptr<std::istream> file;
   std::istream* in = nullptr;
   const std::string* io = d.param("IO");
+  if (io && *io == "sqlite") return read_sqlite_input(r, d);
   if (io && *io == "stdin") {
     path = "<stdin>";
     in = &std::cin;
@@ -292,7 +295,16 @@ bool Engine::Impl::read_fact_file(std::uint32_t r, const IoDirective& d) {
       diag.error(d.location, "fact file '" + path + "' for relation '" + s.name + "' is a folder, not a file");
       return false;
     }
-    file = std::make_unique<std::ifstream>(path);
+    if (const std::string* z = d.param("compress"); z && *z == "true") {
+      std::string text, error;
+      if (!gunzip_file(path, text, error)) {
+        diag.error(d.location, error + " for relation '" + s.name + "'");
+        return false;
+      }
+      file = std::make_unique<std::istringstream>(std::move(text));
+    } else {
+      file = std::make_unique<std::ifstream>(path);
+    }
     if (!*file) {
       diag.error(d.location, "cannot open fact file '" + path + "' for relation '" + s.name + "'");
       return false;
@@ -343,6 +355,41 @@ bool Engine::Impl::read_fact_file(std::uint32_t r, const IoDirective& d) {
     insert_fact(r, t.data());
   }
   if (errors > 10) diag.error(SourceLocation{file_name, 0, 0}, std::to_string(errors - 10) + " more malformed rows");
+  return errors == 0;
+}
+
+// IO=sqlite: the rows of table `name` (default: the relation's name) of database `dbname`
+// (relative to the fact folder), each field read as a fact file's.
+bool Engine::Impl::read_sqlite_input(std::uint32_t r, const IoDirective& d) {
+  namespace fs = std::filesystem;
+  const RelationSchema& s = schema(r);
+  fs::path db(*d.param("dbname"));
+  std::string path = (db.is_absolute() ? db : fs::path(fact_dir) / db).lexically_normal().string();
+  std::string table = d.param("name") ? *d.param("name") : s.name;
+  std::vector<std::vector<std::string>> rows;
+  std::string error;
+  if (!sqlite_read_table(path, table, s.types.size(), rows, error)) {
+    diag.error(d.location, error);
+    return false;
+  }
+  rels[r].input_origin = path + ":" + table;
+  auto origin = std::make_shared<const std::string>(path + ":" + table);
+  std::vector<Value> t(s.types.size());
+  std::size_t errors = 0;
+  for (std::size_t row = 0; row < rows.size(); ++row) {
+    bool bad = false;
+    for (std::size_t i = 0; i < s.types.size() && !bad; ++i) {
+      std::string why;
+      if (!parse_value(rows[row][i], s.types[i], symbols, t[i], &why)) {
+        if (errors++ < 10)
+          diag.error(SourceLocation{origin, static_cast<std::uint32_t>(row + 1), static_cast<std::uint32_t>(i + 1)},
+                     "malformed row for '" + s.name + "': column " + std::to_string(i + 1) + " ('" + rows[row][i] +
+                         "') " + why);
+        bad = true;
+      }
+    }
+    if (!bad) insert_fact(r, t.data());
+  }
   return errors == 0;
 }
 
@@ -831,6 +878,26 @@ bool Engine::write_outputs(std::ostream& out) {
     bool to_stdout = (io && *io == "stdout") || m.output_dir == "-";
     bool headers = d.param("headers") && *d.param("headers") == "true";
     auto rows = sorted_tuples(*m.rels[r].data, s.types, m.symbols);
+    if (io && *io == "sqlite" && m.output_dir != "-") {
+      // A table named after the relation (or name=), in database dbname (in the output folder).
+      fs::path db(*d.param("dbname"));
+      fs::path path = db.is_absolute() ? db : fs::path(m.output_dir) / db;
+      std::error_code ec;
+      if (path.has_parent_path()) fs::create_directories(path.parent_path(), ec);
+      std::vector<std::vector<std::string>> text;
+      for (const auto& row : rows) {
+        text.emplace_back();
+        for (std::size_t i = 0; i < row.size(); ++i)
+          text.back().push_back(reasoner::format_value(row[i], s.types[i], m.symbols));
+      }
+      std::string error;
+      if (!sqlite_write_table(path.string(), d.param("name") ? *d.param("name") : s.name, s.attribute_names, s.types,
+                              text, error)) {
+        m.diag.error(d.location, error);
+        ok = false;
+      }
+      continue;
+    }
     auto write = [&](std::ostream& o) {
       if (headers) {
         for (std::size_t i = 0; i < s.attribute_names.size(); ++i) o << (i ? delimiter : "") << s.attribute_names[i];

@@ -11,6 +11,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "reasoner/io_formats.h"
 #include "reasoner/value.h"
 
 #ifndef RESTOCK_SOURCE_DIR
@@ -480,6 +481,21 @@ std::vector<ProductRow> load_products(const std::string& path, Diagnostics& diag
     return rows;
   }
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (text.compare(0, 16, std::string("SQLite format 3\0", 16)) == 0) {
+    // A SQLite database: its table `products` (tag, class, weight_kg, ...) is the list, row N
+    // standing for line N.
+    std::vector<std::vector<std::string>> table;
+    std::string error;
+    if (!reasoner::sqlite_read_table(path, "products", 0, table, error)) {
+      diag.error(SourceLocation{file, 0, 0}, error);
+      return rows;
+    }
+    text.clear();
+    for (const auto& row : table) {
+      for (std::size_t i = 0; i < row.size(); ++i) text += (i ? "\t" : "") + row[i];
+      text += "\n";
+    }
+  }
   if (text.size() >= 2 && ((text[0] == '\xFF' && text[1] == '\xFE') || (text[0] == '\xFE' && text[1] == '\xFF'))) {
     diag.error(SourceLocation{file, 1, 1}, "the product list is UTF-16 text; save it as UTF-8");
     return rows;
