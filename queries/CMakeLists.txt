@@ -7,6 +7,7 @@ add_library(restock_queries
   run_command.cpp
   plan_command.cpp
   query_command.cpp
+  profile_command.cpp
   reason_command.cpp
   validate_command.cpp
 )

@@ -45,6 +45,7 @@ int report_solution(const planner::Solution& s, double time_limit, bool quiet);
 void prepare_last_search(planner::SearchOptions& options);
 
 Runner add_reason_command(CLI::App& app);
+Runner add_profile_command(CLI::App& app);
 Runner add_query_command(CLI::App& app);
 Runner add_plan_command(CLI::App& app);
 Runner add_validate_command(CLI::App& app);

@@ -10,9 +10,9 @@ int main(int argc, char** argv) {
   CLI::App app{"restock: a robot restocks a store by reasoning - Datalog knowledge, temporal planning, simulation"};
   app.set_version_flag("--version", std::string("restock ") + RESTOCK_VERSION);
   app.require_subcommand(1);
-  std::vector<Runner> runners = {add_reason_command(app),   add_query_command(app), add_plan_command(app),
-                                 add_validate_command(app), add_run_command(app),   add_look_command(app),
-                                 add_repl_command(app)};
+  std::vector<Runner> runners = {add_reason_command(app), add_profile_command(app),  add_query_command(app),
+                                 add_plan_command(app),   add_validate_command(app), add_run_command(app),
+                                 add_look_command(app),   add_repl_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

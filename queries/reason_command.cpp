@@ -1,5 +1,6 @@
 // `restock reason FILE.dl... [-F DIR] [-D DIR] [--explain ATOM]`: Soufflé's interface to the engine.
 #include <chrono>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -24,6 +25,7 @@ struct ReasonOptions {
   bool no_warnings = false;
   bool stats = false;
   int jobs = 1;
+  std::string profile;
 };
 
 int run_reason(const ReasonOptions& o) {
@@ -35,6 +37,7 @@ int run_reason(const ReasonOptions& o) {
   engine.set_fact_dir(o.fact_dir);
   engine.set_output_dir(o.output_dir);
   engine.set_provenance(!o.explain.empty());
+  engine.set_profile(!o.profile.empty());
   auto& diag = engine.diagnostics();
   auto flush = [&]() {
     std::cerr << diag.format_all();
@@ -58,6 +61,13 @@ int run_reason(const ReasonOptions& o) {
   }
   auto t2 = Clock::now();
   int status = kOk;
+  if (!o.profile.empty()) {
+    std::ofstream out(o.profile);
+    if (!out || !engine.write_profile(out)) {
+      std::cerr << "restock: cannot write the profile '" << o.profile << "'\n";
+      status = kInputError;
+    }
+  }
   if (!engine.write_outputs(std::cout)) status = kInputError;
   for (const auto& atom : o.explain) {
     auto text = engine.explain(atom);
@@ -97,6 +107,8 @@ Runner add_reason_command(CLI::App& app) {
                   "Print the shortest derivation of an atom, e.g. 'store_in(\"a\", T)' (repeatable)");
   cmd->add_flag("-w,--no-warn", o->no_warnings, "Do not print warnings");
   cmd->add_flag("--stats", o->stats, "Print load and evaluation times on standard error");
+  cmd->add_option("-p,--profile", o->profile,
+                  "Write per rule and per stratum time, rounds and tuples to FILE (see 'restock profile')");
   cmd->add_option("-j,--jobs", o->jobs, "Accepted for Soufflé compatibility; evaluation uses one thread");
   return [cmd, o]() -> int {
     if (!cmd->parsed()) return -1;

@@ -8,6 +8,7 @@ add_library(restock_reasoner
   io_formats.cpp
   parser.cpp
   plan.cpp
+  profile.cpp
   regex.cpp
   relation.cpp
   value.cpp

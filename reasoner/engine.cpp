@@ -12,6 +12,7 @@
 #include "reasoner/eqrel.h"
 #include "reasoner/io_formats.h"
 #include "reasoner/plan.h"
+#include "reasoner/profile.h"
 #include "reasoner/relation.h"
 
 namespace restock::reasoner {
@@ -161,6 +162,7 @@ struct Engine::Impl {
   EvaluationStats stats;
   std::size_t loads = 0, loads_at_prepare = 0;  // re-prepare after more program text
   std::size_t clauses_prepared = 0, directives_prepared = 0;
+  std::unique_ptr<Profile> profile;  // set_profile(true)
 
   std::vector<Relation*> relation_pointers() {
     std::vector<Relation*> out;
@@ -443,6 +445,8 @@ void Engine::Impl::evaluate_stratum(std::size_t index) {
   }
   if (!recompute && !any_news) return;
   ++stats.strata_evaluated;
+  double profile_start = profile ? Profile::now() : 0;
+  if (profile && profile->strata.size() < analysis.strata.size()) profile->strata.resize(analysis.strata.size());
 
   if (recompute) {
     ++stats.strata_recomputed;
@@ -461,7 +465,9 @@ void Engine::Impl::evaluate_stratum(std::size_t index) {
       if (!rv.constant) continue;
       const Plan& p = rv.variants.front();
       InsertSink sink(rels[p.head_relation], p, rels, provenance);
+      double t0 = profile ? Profile::now() : 0;
       executor->run(p, none, sink);
+      if (profile) profile->add_rule(rv.clause, Profile::now() - t0, sink.inserted);
     }
   }
 
@@ -476,6 +482,7 @@ void Engine::Impl::evaluate_stratum(std::size_t index) {
     }
     if (!news) break;
     ++stats.iterations;
+    if (profile) ++profile->strata[index].iterations;
     for (auto& rv : st.rules) {
       if (rv.constant) continue;
       for (const Plan& p : rv.variants) {
@@ -496,7 +503,9 @@ void Engine::Impl::evaluate_stratum(std::size_t index) {
         }
         if (empty) continue;
         InsertSink sink(rels[p.head_relation], p, rels, provenance);
+        double t0 = profile ? Profile::now() : 0;
         executor->run(p, ranges, sink);
+        if (profile) profile->add_rule(rv.clause, Profile::now() - t0, sink.inserted);
       }
     }
     for (auto& [r, w] : st.positive_reads) w.seen = window[r].hi;
@@ -505,6 +514,10 @@ void Engine::Impl::evaluate_stratum(std::size_t index) {
   for (auto& [r, w] : st.other_reads) w = {rels[r].data->generation(), rels[r].data->size()};
   for (std::uint32_t r : s.relations) st.own_generation[r] = rels[r].data->generation();
   st.done_once = true;
+  if (profile) {
+    profile->strata[index].seconds += Profile::now() - profile_start;
+    ++profile->strata[index].evaluations;
+  }
 }
 
 bool Engine::Impl::evaluate() {
@@ -855,6 +868,14 @@ void Engine::set_provenance(bool on) {
 }
 
 void Engine::set_warnings(bool on) { impl_->diag.set_warnings_enabled(on); }
+
+void Engine::set_profile(bool on) { impl_->profile = on ? std::make_unique<Profile>() : nullptr; }
+
+bool Engine::write_profile(std::ostream& out) const {
+  if (!impl_->profile) return false;
+  impl_->profile->write(out, impl_->program, impl_->analysis);
+  return static_cast<bool>(out);
+}
 
 bool Engine::prepare() { return impl_->prepare(); }
 bool Engine::evaluate() { return impl_->evaluate(); }

@@ -61,6 +61,10 @@ class Engine {
   void set_provenance(bool on);
   /// Whether to warn (unused relations, variables used once). On by default.
   void set_warnings(bool on);
+  /// Records, per rule and per stratum, time, plan runs or rounds and tuples derived (profile.h).
+  void set_profile(bool on);
+  /// Writes the profile recorded so far; false when profiling is off.
+  bool write_profile(std::ostream& out) const;
 
   /// Analyses the loaded program and reads its .input files. Called by evaluate() if needed.
   bool prepare();

@@ -12,6 +12,7 @@
 
 #include "reasoner/engine.h"
 #include "reasoner/io_formats.h"
+#include "reasoner/profile.h"
 
 namespace restock::reasoner {
 namespace {
@@ -94,6 +95,41 @@ TEST(IoFormats, GunzipOfAPlainFileIsItsText) {
   ASSERT_TRUE(gunzip_file((dir / "plain.txt").string(), text, error)) << error;
   EXPECT_EQ(text, "1\t2\n");
   EXPECT_FALSE(gunzip_file((dir / "none.gz").string(), text, error));
+  fs::remove_all(dir);
+}
+
+TEST(Profile, CountsRoundsRunsAndTuplesPerRule) {
+  fs::path dir = scratch_dir("profile");
+  Engine e;
+  e.set_profile(true);
+  ASSERT_TRUE(e.load_string(R"(
+    .decl edge(a: number, b: number)
+    edge(1, 2). edge(2, 3). edge(3, 4).
+    .decl path(a: number, b: number)
+    path(X, Y) :- edge(X, Y).
+    path(X, Z) :- path(X, Y), edge(Y, Z).
+  )"));
+  ASSERT_TRUE(e.evaluate());
+  {
+    std::ofstream out(dir / "p.prof");
+    ASSERT_TRUE(e.write_profile(out));
+  }
+  std::vector<ProfileEntry> entries;
+  std::string error;
+  ASSERT_TRUE(read_profile((dir / "p.prof").string(), entries, error)) << error;
+  std::uint64_t base = 0, step = 0, rounds = 0;
+  for (const auto& x : entries) {
+    if (x.kind == "rule" && x.text == "path(X, Y) :- edge(X, Y).") base = x.tuples;
+    if (x.kind == "rule" && x.text == "path(X, Z) :- path(X, Y), edge(Y, Z).") step = x.tuples;
+    if (x.kind == "stratum" && x.where == "path") rounds = x.count;
+  }
+  EXPECT_EQ(base, 3u);  // (1,2) (2,3) (3,4)
+  EXPECT_EQ(step, 3u);  // (1,3) (2,4) (1,4)
+  // Rounds with new input: the facts (3 paths), 2 new paths, 1 new path, then nothing new.
+  EXPECT_EQ(rounds, 4u);
+  Engine off;
+  std::ostringstream none;
+  EXPECT_FALSE(off.write_profile(none));
   fs::remove_all(dir);
 }
 
