@@ -103,13 +103,19 @@ TEST(ParserTest, SeveralRelationsInOneDeclAndNullary) {
   EXPECT_TRUE(p->program.relations[2].attributes.empty());
 }
 
-TEST(ParserTest, StorageQualifiersAcceptedUnsupportedOnesRejected) {
-  auto ok = parse(".decl a(x:number) btree\n.decl b(x:number) brie\n");
+TEST(ParserTest, StorageQualifiersAcceptedUnknownOnesRejected) {
+  auto ok = parse(
+      ".decl a(x:number) btree\n.decl b(x:number) brie inline magic\n.decl e(x:number, y:number) eqrel\n"
+      ".decl c(x:number, y:number, z:number) choice-domain x, (y, z), d(x:number)\n");
   EXPECT_TRUE(ok->ok) << errors_of(*ok);
-  EXPECT_EQ(ok->program.relations.size(), 2u);
-  auto bad = parse(".decl a(x:number, y:number) eqrel\n");
+  ASSERT_EQ(ok->program.relations.size(), 5u);
+  EXPECT_TRUE(ok->program.relations[2].eqrel);
+  ASSERT_EQ(ok->program.relations[3].choice_domains.size(), 2u);
+  EXPECT_EQ(ok->program.relations[3].choice_domains[1], (std::vector<std::string>{"y", "z"}));
+  EXPECT_EQ(ok->program.relations[4].name, "d");
+  auto bad = parse(".decl a(x:number, y:number) frozen\n");
   EXPECT_FALSE(bad->ok);
-  EXPECT_NE(errors_of(*bad).find("'eqrel' is not supported"), std::string::npos) << errors_of(*bad);
+  EXPECT_NE(errors_of(*bad).find("unknown relation qualifier 'frozen'"), std::string::npos) << errors_of(*bad);
 }
 
 TEST(ParserTest, TypeDeclarationsSubtypeUnionAndLegacyForms) {
@@ -134,10 +140,17 @@ TEST(ParserTest, TypeDeclarationsSubtypeUnionAndLegacyForms) {
   EXPECT_EQ(t[2].location.column, 7u);
 }
 
-TEST(ParserTest, RecordTypesAreRejected) {
-  auto p = parse(".type Pair = [a:number, b:number]\n");
-  EXPECT_FALSE(p->ok);
-  EXPECT_NE(errors_of(*p).find("record types are not supported"), std::string::npos) << errors_of(*p);
+TEST(ParserTest, RecordAndAdtTypes) {
+  auto p = parse(".type Pair = [a:number, b:Pair]\n.type T = A {x: number} | B {}\n");
+  ASSERT_TRUE(p->ok) << errors_of(*p);
+  ASSERT_EQ(p->program.types.size(), 2u);
+  EXPECT_TRUE(p->program.types[0].is_record);
+  ASSERT_EQ(p->program.types[0].fields.size(), 2u);
+  EXPECT_EQ(p->program.types[0].fields[1].type, "Pair");
+  EXPECT_TRUE(p->program.types[1].is_adt);
+  ASSERT_EQ(p->program.types[1].branches.size(), 2u);
+  EXPECT_EQ(p->program.types[1].branches[1].name, "B");
+  EXPECT_TRUE(p->program.types[1].branches[1].fields.empty());
 }
 
 // ----------------------------------------------------------------------------------------------
@@ -511,15 +524,17 @@ TEST(ParserTest, IoDirectivesWithParameters) {
 
 TEST(ParserTest, UnsupportedDirectiveIsReportedOnceAtTheDirective) {
   auto p = parse(
-      ".decl a(x:number)\n  .comp Foo {\n  .decl inner(x:number)\n}\n.pragma \"legacy\" \"true\"\n"
+      ".decl a(x:number)\n  .comp Foo {\n  .decl inner(x:number)\n}\n.limitsize a(n=3)\n.plan 1:(1,2)\n"
       ".decl after(x:number)\n");
   EXPECT_FALSE(p->ok);
-  ASSERT_EQ(p->diag.error_count(), 2u) << errors_of(*p);  // .comp (with what it contains) and .pragma
-  EXPECT_NE(p->diag.all()[0].message.find("directive '.comp' is not supported"), std::string::npos);
-  EXPECT_EQ(p->diag.all()[0].location.line, 2u);
-  EXPECT_EQ(p->diag.all()[0].location.column, 3u);
-  EXPECT_NE(p->diag.all()[1].message.find("directive '.pragma' is not supported"), std::string::npos) << errors_of(*p);
-  EXPECT_EQ(p->diag.all()[1].location.line, 5u);
+  ASSERT_EQ(p->diag.error_count(), 2u) << errors_of(*p);  // .limitsize and .plan, each with its line
+  EXPECT_NE(p->diag.all()[0].message.find("directive '.limitsize' is not supported"), std::string::npos);
+  EXPECT_EQ(p->diag.all()[0].location.line, 5u);
+  EXPECT_EQ(p->diag.all()[0].location.column, 1u);
+  EXPECT_NE(p->diag.all()[1].message.find("directive '.plan' is not supported"), std::string::npos) << errors_of(*p);
+  EXPECT_EQ(p->diag.all()[1].location.line, 6u);
+  ASSERT_EQ(p->program.components.size(), 1u);  // .comp is read
+  EXPECT_EQ(p->program.components[0]->body.relations.size(), 1u);
   ASSERT_FALSE(p->program.relations.empty());
   EXPECT_EQ(p->program.relations.back().name, "after");
 }
@@ -594,10 +609,10 @@ TEST(ParserTest, SameFileIncludedTwiceNonRecursivelyIsAllowed) {
 }
 
 TEST(ParserTest, UnsupportedPreprocessorDirective) {
-  auto p = parse("#define FOO 1\n.decl a(x:number)\n");
+  auto p = parse("#ifdef FOO\n.decl a(x:number)\n");
   EXPECT_FALSE(p->ok);
   ASSERT_EQ(p->diag.error_count(), 1u) << errors_of(*p);
-  EXPECT_NE(p->diag.all()[0].message.find("'#define' is not supported"), std::string::npos);
+  EXPECT_NE(p->diag.all()[0].message.find("'#ifdef' is not supported"), std::string::npos);
   EXPECT_EQ(p->diag.all()[0].location.line, 1u);
   EXPECT_EQ(p->diag.all()[0].location.column, 1u);
   EXPECT_EQ(p->program.relations.size(), 1u);  // parsing went on after the line
@@ -693,9 +708,9 @@ TEST(ParserTest, UnsupportedFeaturesHaveClearMessages) {
     const char* message;
   };
   const Case cases[] = {
-      {".decl a(x:number)\na($).\n", "autoincrement '$' is not supported"},
-      {".decl a(x:number)\na(@f(1)).\n", "user-defined functors '@name' are not supported"},
-      {".decl a(x:number)\na([1, 2]).\n", "records '[...]' are not supported"},
+      {".decl a(x:number)\na($).\n", "expected a branch name after '$'"},
+      {".decl a(x:number)\na(@f(1)).\n", "user-defined functor '@f' is not supported"},
+      {".functor g(x:number):number\n", "user-defined functor 'g' (.functor) is not supported"},
   };
   for (const auto& c : cases) {
     auto p = parse(c.text);
