@@ -1269,7 +1269,8 @@ class Parser {
       case Tok::Dollar: {
         // An ADT value: $Branch(args) or $Branch.
         next();
-        if (tok_.kind != Tok::Ident) fail("expected a branch name after '$' (an ADT constructor such as $Leaf(1))");
+        if (tok_.kind != Tok::Ident)
+          fail_at(at, "expected a branch name after '$' (an ADT constructor such as $Leaf(1))");
         Expr call;
         call.kind = Expr::Kind::Call;
         call.functor = Functor::Adt;

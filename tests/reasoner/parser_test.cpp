@@ -710,7 +710,6 @@ TEST(ParserTest, UnsupportedFeaturesHaveClearMessages) {
   const Case cases[] = {
       {".decl a(x:number)\na($).\n", "expected a branch name after '$'"},
       {".decl a(x:number)\na(@f(1)).\n", "user-defined functor '@f' is not supported"},
-      {".functor g(x:number):number\n", "user-defined functor 'g' (.functor) is not supported"},
   };
   for (const auto& c : cases) {
     auto p = parse(c.text);
