@@ -12,14 +12,34 @@
 namespace restock::reasoner::ast {
 
 /// The four primitive types; every declared type is a subtype (or union) of one of them.
-enum class BaseType : std::uint8_t { Symbol, Number, Unsigned, Float };
+/// Record: a record or an algebraic data type's value, the id of an interned tuple (0 is nil).
+enum class BaseType : std::uint8_t { Symbol, Number, Unsigned, Float, Record };
 const char* base_type_name(BaseType t);
 
-/// `.type Name <: symbol`, `.type Name = A | B`.
+/// A field of a record type or of an ADT branch: `x: number`.
+struct Field {
+  std::string name;
+  std::string type;
+  SourceLocation location;
+};
+
+/// One branch of an algebraic data type: `Name {x: number, y: T}`.
+struct Branch {
+  std::string name;
+  std::vector<Field> fields;
+  SourceLocation location;
+};
+
+/// `.type Name <: symbol`, `.type Name = A | B`, `.type P = [x: number, y: P]`,
+/// `.type T = A {x: number} | B {}`.
 struct TypeDecl {
   std::string name;
   std::vector<std::string> supertypes;  // one for `<:`; the alternatives for `=`
   bool is_union = false;
+  bool is_record = false;        // fields
+  bool is_adt = false;           // branches
+  std::vector<Field> fields;     // record
+  std::vector<Branch> branches;  // ADT
   SourceLocation location;
 };
 
@@ -45,6 +65,10 @@ struct RelationDecl {
   std::string name;
   std::vector<Attribute> attributes;
   SourceLocation location;
+  bool overridable = false;  // in a component: a derived component may `.override` its clauses
+  bool eqrel = false;        // an equivalence relation (binary, reflexive, symmetric, transitive)
+  std::vector<std::vector<std::string>> choice_domains;  // `choice-domain a, (b, c)`
+  SourceLocation qualifier_location;                     // of `eqrel` / `choice-domain`
 };
 
 struct Aggregate;
@@ -76,8 +100,30 @@ enum class Functor : std::uint8_t {
   ToUnsigned,
   Min,
   Max,
-  Ord
+  Ord,
+  Record,   // `[a, b]`: Expr::text is the record type's name once analysis knows it
+  Adt,      // `$Branch(a, b)`, `$Branch`: Expr::text is the branch's name
+  Nil,      // `nil`: the empty record
+  Range,    // `X = range(from, to[, step])`: one binding per value
+  Autoinc,  // `autoinc()`: 0, 1, 2, ... in order of evaluation
+  // Soufflé's mathematical functors: computed in floating point, the result has the context's type.
+  Sin,
+  Cos,
+  Tan,
+  Asin,
+  Acos,
+  Atan,
+  Sinh,
+  Cosh,
+  Tanh,
+  Asinh,
+  Acosh,
+  Atanh,
+  Log,
+  Exp
 };
+/// sin .. exp.
+bool is_math_functor(Functor f);
 const char* functor_name(Functor f);
 
 /// An argument or an expression.
@@ -161,12 +207,43 @@ struct Clause {
   bool is_fact() const { return body.empty(); }
 };
 
+struct Component;
+
+/// A component name with its arguments, as in `.init g = Graph<number>` or `.comp B : A<T>`.
+struct ComponentRef {
+  std::string name;
+  std::vector<std::string> args;
+  SourceLocation location;
+};
+
+/// `.init instance = Component<args>`.
+struct ComponentInit {
+  std::string instance;
+  ComponentRef component;
+  SourceLocation location;
+};
+
 struct Program {
   std::vector<TypeDecl> types;
   std::vector<RelationDecl> relations;
   std::vector<Clause> clauses;
   std::vector<IoDirective> directives;
-  std::vector<std::string> files;  // every file read, includes too, in order
+  std::vector<std::string> files;                            // every file read, includes too, in order
+  std::vector<std::pair<std::string, std::string>> pragmas;  // `.pragma "key" "value"`, in order
+  // Components: definitions and instantiations, expanded into plain declarations and clauses by
+  // expand_components (components.cpp) before analysis.
+  std::vector<std::shared_ptr<Component>> components;
+  std::vector<ComponentInit> inits;
+  std::vector<std::pair<std::string, SourceLocation>> overrides;  // `.override r`, in a component body
+};
+
+/// `.comp Name<params> : Base<args>, ... { body }`.
+struct Component {
+  std::string name;
+  std::vector<std::string> params;
+  std::vector<ComponentRef> bases;
+  Program body;
+  SourceLocation location;
 };
 
 /// Text of a node, in the language's own syntax (for messages, explanations and :rules).

@@ -6,10 +6,14 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
+#include "reasoner/eqrel.h"
+#include "reasoner/io_formats.h"
 #include "reasoner/plan.h"
+#include "reasoner/profile.h"
 #include "reasoner/relation.h"
 
 namespace restock::reasoner {
@@ -35,6 +39,8 @@ struct RelationState {
   std::vector<std::uint32_t> height;
   std::string input_origin;        // where its input facts came from (for explanations)
   std::vector<TupleId> retracted;  // ids in data of input facts retracted since the last evaluate()
+  // Stored tuples before a rebuild from the input facts (rebuild_filtered), for the change list.
+  std::optional<std::vector<std::vector<Value>>> snapshot;
   // The relation as the last evaluate() left it, for the change list: ids below mark_end and
   // mark_log entries of the removal log.
   TupleId mark_end = 0;
@@ -103,11 +109,15 @@ void literal_relations(const std::vector<Literal>& body, const Analysis& a, Body
 std::vector<std::vector<Value>> sorted_tuples(const Relation& r, const std::vector<BaseType>& types,
                                               const SymbolTable& symbols) {
   std::vector<std::vector<Value>> rows;
-  rows.reserve(r.size());
-  for (TupleId id = 0; id < r.id_end(); ++id) {
-    if (!r.alive(id)) continue;
-    const Value* t = r.tuple(id);
-    rows.emplace_back(t, t + r.arity());
+  if (const EquivalenceRelation* eq = equivalence_of(r)) {
+    rows = eq->pairs();  // the closure, not the stored tuples
+  } else {
+    rows.reserve(r.size());
+    for (TupleId id = 0; id < r.id_end(); ++id) {
+      if (!r.alive(id)) continue;
+      const Value* t = r.tuple(id);
+      rows.emplace_back(t, t + r.arity());
+    }
   }
   std::sort(rows.begin(), rows.end(), TupleLess{types, symbols});
   return rows;
@@ -241,6 +251,7 @@ struct Engine::Impl {
   EvaluationStats stats;
   std::size_t loads = 0, loads_at_prepare = 0;  // re-prepare after more program text
   std::size_t clauses_prepared = 0, directives_prepared = 0;
+  std::unique_ptr<Profile> profile;  // set_profile(true)
 
   std::vector<Relation*> relation_pointers() {
     std::vector<Relation*> out;
@@ -259,6 +270,7 @@ struct Engine::Impl {
   bool prepare();
   bool read_inputs();
   bool read_fact_file(std::uint32_t r, const IoDirective& d);
+  bool read_sqlite_input(std::uint32_t r, const IoDirective& d);
   void compile();
   void compile_negations(const Stratum& s, const Clause& clause, RuleVariants& rv);
   bool evaluate();
@@ -270,6 +282,7 @@ struct Engine::Impl {
   void remove_unsupported(std::size_t index, std::map<std::uint32_t, std::vector<TupleId>>& gained);
   void derive_from_lost(StratumState& st, std::map<std::uint32_t, std::vector<TupleId>>& lost);
   void recompute_stratum(std::size_t index);
+  void rebuild_filtered(std::size_t index);
   bool supported(std::size_t stratum, std::uint32_t r, const Value* t, std::uint32_t limit, std::uint32_t* height);
   void record_changes();
   void compact_relations();
@@ -304,6 +317,7 @@ bool Engine::Impl::prepare() {
     if (s.has_rules) st.base = std::make_unique<Relation>(s.name, static_cast<std::uint32_t>(s.types.size()));
     rels.push_back(std::move(st));
   }
+  attach_insert_filters(analysis, relation_pointers());  // eqrel, choice-domain
   compiler = std::make_unique<PlanCompiler>(analysis, relation_pointers(), symbols);
   executor = std::make_unique<Executor>(relation_pointers(), symbols);
 
@@ -368,9 +382,10 @@ bool Engine::Impl::read_fact_file(std::uint32_t r, const IoDirective& d) {
   std::string delimiter = "\t";
   if (const std::string* p = d.param("delimiter")) delimiter = *p;
   std::string path;
-  std::unique_ptr<std::ifstream> file;
+  std::unique_ptr<std::istream> file;
   std::istream* in = nullptr;
   const std::string* io = d.param("IO");
+  if (io && *io == "sqlite") return read_sqlite_input(r, d);
   if (io && *io == "stdin") {
     path = "<stdin>";
     in = &std::cin;
@@ -385,7 +400,16 @@ bool Engine::Impl::read_fact_file(std::uint32_t r, const IoDirective& d) {
       diag.error(d.location, "fact file '" + path + "' for relation '" + s.name + "' is a folder, not a file");
       return false;
     }
-    file = std::make_unique<std::ifstream>(path);
+    if (const std::string* z = d.param("compress"); z && *z == "true") {
+      std::string text, error;
+      if (!gunzip_file(path, text, error)) {
+        diag.error(d.location, error + " for relation '" + s.name + "'");
+        return false;
+      }
+      file = std::make_unique<std::istringstream>(std::move(text));
+    } else {
+      file = std::make_unique<std::ifstream>(path);
+    }
     if (!*file) {
       diag.error(d.location, "cannot open fact file '" + path + "' for relation '" + s.name + "'");
       return false;
@@ -436,6 +460,41 @@ bool Engine::Impl::read_fact_file(std::uint32_t r, const IoDirective& d) {
     insert_fact(r, t.data());
   }
   if (errors > 10) diag.error(SourceLocation{file_name, 0, 0}, std::to_string(errors - 10) + " more malformed rows");
+  return errors == 0;
+}
+
+// IO=sqlite: the rows of table `name` (default: the relation's name) of database `dbname`
+// (relative to the fact folder), each field read as a fact file's.
+bool Engine::Impl::read_sqlite_input(std::uint32_t r, const IoDirective& d) {
+  namespace fs = std::filesystem;
+  const RelationSchema& s = schema(r);
+  fs::path db(*d.param("dbname"));
+  std::string path = (db.is_absolute() ? db : fs::path(fact_dir) / db).lexically_normal().string();
+  std::string table = d.param("name") ? *d.param("name") : s.name;
+  std::vector<std::vector<std::string>> rows;
+  std::string error;
+  if (!sqlite_read_table(path, table, s.types.size(), rows, error)) {
+    diag.error(d.location, error);
+    return false;
+  }
+  rels[r].input_origin = path + ":" + table;
+  auto origin = std::make_shared<const std::string>(path + ":" + table);
+  std::vector<Value> t(s.types.size());
+  std::size_t errors = 0;
+  for (std::size_t row = 0; row < rows.size(); ++row) {
+    bool bad = false;
+    for (std::size_t i = 0; i < s.types.size() && !bad; ++i) {
+      std::string why;
+      if (!parse_value(rows[row][i], s.types[i], symbols, t[i], &why)) {
+        if (errors++ < 10)
+          diag.error(SourceLocation{origin, static_cast<std::uint32_t>(row + 1), static_cast<std::uint32_t>(i + 1)},
+                     "malformed row for '" + s.name + "': column " + std::to_string(i + 1) + " ('" + rows[row][i] +
+                         "') " + why);
+        bad = true;
+      }
+    }
+    if (!bad) insert_fact(r, t.data());
+  }
   return errors == 0;
 }
 
@@ -519,11 +578,14 @@ void Engine::Impl::run_constant_rules(StratumState& st) {
     if (!rv.constant) continue;
     const Plan& p = rv.variants.front();
     InsertSink sink(rels[p.head_relation], p, rv.same_stratum, rels);
+    double t0 = profile ? Profile::now() : 0;
     executor->run(p, none, sink);
+    if (profile) profile->add_rule(rv.clause, Profile::now() - t0, sink.inserted);
   }
 }
 
 void Engine::Impl::run_semi_naive(StratumState& st) {
+  const std::size_t index = static_cast<std::size_t>(&st - strata.data());
   std::vector<Range> ranges;
   std::map<std::uint32_t, Range> window;
   while (true) {
@@ -536,6 +598,7 @@ void Engine::Impl::run_semi_naive(StratumState& st) {
     }
     if (!news) break;
     ++stats.iterations;
+    if (profile) ++profile->strata[index].iterations;
     for (auto& rv : st.rules) {
       if (rv.constant) continue;
       for (const Plan& p : rv.variants) {
@@ -556,7 +619,9 @@ void Engine::Impl::run_semi_naive(StratumState& st) {
         }
         if (empty) continue;
         InsertSink sink(rels[p.head_relation], p, rv.same_stratum, rels);
+        double t0 = profile ? Profile::now() : 0;
         executor->run(p, ranges, sink);
+        if (profile) profile->add_rule(rv.clause, Profile::now() - t0, sink.inserted);
       }
     }
     for (auto& [r, w] : st.positive_reads) w.seen = window[r].hi;
@@ -822,8 +887,17 @@ void Engine::Impl::evaluate_stratum(std::size_t index) {
     if (!rels[r].retracted.empty()) removals = true;
   if (st.done_once && !recompute && !news && !removals) return;
   ++stats.strata_evaluated;
+  double profile_start = profile ? Profile::now() : 0;
+  if (profile && profile->strata.size() < analysis.strata.size()) profile->strata.resize(analysis.strata.size());
+  // An equivalence relation cannot undo a union, a choice-domain relation cannot free a key: a
+  // stratum that owns one is evaluated again from its input facts when anything is removed.
+  bool filtered = false;
+  for (std::uint32_t r : s.relations) filtered = filtered || rels[r].data->insert_filter() != nullptr;
 
-  if (!st.done_once) {
+  if (st.done_once && filtered && (recompute || removals)) {
+    ++stats.strata_recomputed;
+    rebuild_filtered(index);
+  } else if (!st.done_once) {
     // The first time: the relations hold their input facts only (less those retracted).
     ++stats.strata_recomputed;
     for (std::uint32_t r : s.relations) {
@@ -852,15 +926,65 @@ void Engine::Impl::evaluate_stratum(std::size_t index) {
   seen_all(st.other_reads);
   for (std::uint32_t r : s.relations) rels[r].retracted.clear();
   st.done_once = true;
+  if (profile) {
+    profile->strata[index].seconds += Profile::now() - profile_start;
+    ++profile->strata[index].evaluations;
+  }
+}
+
+// A stratum that owns an equivalence or choice-domain relation, from its input facts again (see
+// evaluate_stratum); its relations' stored tuples before are kept for the change list.
+void Engine::Impl::rebuild_filtered(std::size_t index) {
+  const Stratum& s = analysis.strata[index];
+  StratumState& st = strata[index];
+  for (std::uint32_t r : s.relations) {
+    RelationState& rs = rels[r];
+    Relation& d = *rs.data;
+    std::vector<std::vector<Value>> before, inputs;
+    for (TupleId id = 0; id < d.id_end(); ++id)
+      if (d.alive(id)) before.emplace_back(d.tuple(id), d.tuple(id) + d.arity());
+    // Input facts: the base relation's, or (a relation without rules) what is left of it.
+    if (rs.base) {
+      for (TupleId id = 0; id < rs.base->id_end(); ++id)
+        if (rs.base->alive(id)) inputs.emplace_back(rs.base->tuple(id), rs.base->tuple(id) + d.arity());
+    } else {
+      inputs = before;
+    }
+    if (track_changes && !rs.snapshot) rs.snapshot = std::move(before);
+    d.clear();
+    rs.height.clear();
+    for (const auto& t : inputs)
+      if (d.insert(t.data())) rs.height.push_back(0);
+  }
+  for (auto& [r, w] : st.positive_reads) w = {rels[r].data->generation(), 0, 0};
+  run_constant_rules(st);
+  run_semi_naive(st);
 }
 
 void Engine::Impl::record_changes() {
   changes = {};
   for (std::uint32_t r = 0; r < rels.size(); ++r) {
-    const RelationState& rs = rels[r];
+    RelationState& rs = rels[r];
     const Relation& d = *rs.data;
     Changes::Entry e;
     e.relation = schema(r).name;
+    if (rs.snapshot) {
+      // Rebuilt (rebuild_filtered): the difference of the stored tuples.
+      std::set<std::vector<Value>> before(rs.snapshot->begin(), rs.snapshot->end()), now;
+      for (TupleId id = 0; id < d.id_end(); ++id)
+        if (d.alive(id)) now.emplace(d.tuple(id), d.tuple(id) + d.arity());
+      for (const auto& t : now)
+        if (!before.count(t)) e.added.push_back(t);
+      for (const auto& t : before)
+        if (!now.count(t)) e.removed.push_back(t);
+      rs.snapshot.reset();
+      if (e.added.empty() && e.removed.empty()) continue;
+      TupleLess less{schema(r).types, symbols};
+      std::sort(e.added.begin(), e.added.end(), less);
+      std::sort(e.removed.begin(), e.removed.end(), less);
+      changes.relations.push_back(std::move(e));
+      continue;
+    }
     // Removed: present at the mark (an id below it, removed since) and not present now.
     const auto& log = d.removal_log();
     for (std::uint32_t i = rs.mark_log; i < log.size(); ++i) {
@@ -1237,6 +1361,14 @@ void Engine::set_provenance(bool on) { impl_->provenance = on; }
 
 void Engine::set_warnings(bool on) { impl_->diag.set_warnings_enabled(on); }
 
+void Engine::set_profile(bool on) { impl_->profile = on ? std::make_unique<Profile>() : nullptr; }
+
+bool Engine::write_profile(std::ostream& out) const {
+  if (!impl_->profile) return false;
+  impl_->profile->write(out, impl_->program, impl_->analysis);
+  return static_cast<bool>(out);
+}
+
 bool Engine::prepare() { return impl_->prepare(); }
 bool Engine::evaluate() { return impl_->evaluate(); }
 
@@ -1250,7 +1382,7 @@ bool Engine::write_outputs(std::ostream& out) {
     std::uint32_t r = m.analysis.relation_index.at(d.relation);
     const RelationSchema& s = m.schema(r);
     if (d.kind == IoKind::PrintSize) {
-      out << s.name << "\t" << m.rels[r].data->size() << "\n";
+      out << s.name << "\t" << tuple_count(*m.rels[r].data) << "\n";
       continue;
     }
     std::string delimiter = "\t";
@@ -1259,6 +1391,26 @@ bool Engine::write_outputs(std::ostream& out) {
     bool to_stdout = (io && *io == "stdout") || m.output_dir == "-";
     bool headers = d.param("headers") && *d.param("headers") == "true";
     auto rows = sorted_tuples(*m.rels[r].data, s.types, m.symbols);
+    if (io && *io == "sqlite" && m.output_dir != "-") {
+      // A table named after the relation (or name=), in database dbname (in the output folder).
+      fs::path db(*d.param("dbname"));
+      fs::path path = db.is_absolute() ? db : fs::path(m.output_dir) / db;
+      std::error_code ec;
+      if (path.has_parent_path()) fs::create_directories(path.parent_path(), ec);
+      std::vector<std::vector<std::string>> text;
+      for (const auto& row : rows) {
+        text.emplace_back();
+        for (std::size_t i = 0; i < row.size(); ++i)
+          text.back().push_back(reasoner::format_value(row[i], s.types[i], m.symbols));
+      }
+      std::string error;
+      if (!sqlite_write_table(path.string(), d.param("name") ? *d.param("name") : s.name, s.attribute_names, s.types,
+                              text, error)) {
+        m.diag.error(d.location, error);
+        ok = false;
+      }
+      continue;
+    }
     auto write = [&](std::ostream& o) {
       if (headers) {
         for (std::size_t i = 0; i < s.attribute_names.size(); ++i) o << (i ? delimiter : "") << s.attribute_names[i];

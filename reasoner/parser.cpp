@@ -1,7 +1,9 @@
 #include "reasoner/parser.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <unordered_map>
@@ -84,6 +86,12 @@ class Lexer {
     if (is_ident_start(c)) {
       std::size_t b = pos_;
       while (pos_ < text_.size() && is_ident_char(text_[pos_])) advance();
+      // A qualified name of a component's relation: `graph.edge`, `a.b.r` (no blanks around '.').
+      while (pos_ + 1 < text_.size() && text_[pos_] == '.' &&
+             (std::isalpha(static_cast<unsigned char>(text_[pos_ + 1])) || text_[pos_ + 1] == '_')) {
+        advance();
+        while (pos_ < text_.size() && is_ident_char(text_[pos_])) advance();
+      }
       t.text = text_.substr(b, pos_ - b);
       t.kind = t.text == "_" ? Tok::Underscore : Tok::Ident;
       return t;
@@ -288,6 +296,23 @@ bool is_builtin_functor(const std::string& name, Functor& f) {
       {"to_unsigned", Functor::ToUnsigned},
       {"min", Functor::Min},
       {"max", Functor::Max},
+      {"ord", Functor::Ord},
+      {"range", Functor::Range},
+      {"autoinc", Functor::Autoinc},
+      {"sin", Functor::Sin},
+      {"cos", Functor::Cos},
+      {"tan", Functor::Tan},
+      {"asin", Functor::Asin},
+      {"acos", Functor::Acos},
+      {"atan", Functor::Atan},
+      {"sinh", Functor::Sinh},
+      {"cosh", Functor::Cosh},
+      {"tanh", Functor::Tanh},
+      {"asinh", Functor::Asinh},
+      {"acosh", Functor::Acosh},
+      {"atanh", Functor::Atanh},
+      {"log", Functor::Log},
+      {"exp", Functor::Exp},
   };
   for (const auto& [n, fn] : table) {
     if (n == name) {
@@ -296,6 +321,89 @@ bool is_builtin_functor(const std::string& name, Functor& f) {
     }
   }
   return false;
+}
+
+bool ident_start(char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; }
+bool ident_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
+
+// Object-like macros, as the C preprocessor Soufflé runs over programs has them: a line
+// `#define NAME text` defines NAME (the line itself becomes blank, so line numbers stay), and
+// every later NAME outside strings and comments is replaced by its text. Function-like macros
+// (`#define F(x) ...`) are left for the parser to report.
+std::string expand_defines(const std::string& text) {
+  if (text.find("#define") == std::string::npos) return text;
+  std::map<std::string, std::string> macros;
+  std::string out;
+  out.reserve(text.size());
+  bool in_comment = false;  // inside /* ... */
+  std::size_t pos = 0;
+  auto substitute = [&](const std::string& line) {
+    std::string result;
+    std::size_t i = 0;
+    while (i < line.size()) {
+      char c = line[i];
+      if (in_comment) {
+        if (c == '*' && i + 1 < line.size() && line[i + 1] == '/') {
+          in_comment = false;
+          result += "*/";
+          i += 2;
+        } else {
+          result += c;
+          ++i;
+        }
+      } else if (c == '/' && i + 1 < line.size() && line[i + 1] == '/') {
+        result += line.substr(i);
+        break;
+      } else if (c == '/' && i + 1 < line.size() && line[i + 1] == '*') {
+        in_comment = true;
+        result += "/*";
+        i += 2;
+      } else if (c == '"') {
+        std::size_t j = i + 1;
+        while (j < line.size() && line[j] != '"') j += line[j] == '\\' ? 2 : 1;
+        j = std::min(j + 1, line.size());
+        result += line.substr(i, j - i);
+        i = j;
+      } else if (ident_start(c) && (i == 0 || !ident_char(line[i - 1]))) {
+        std::size_t j = i;
+        while (j < line.size() && (ident_char(line[j]) || line[j] == '?')) ++j;
+        std::string word = line.substr(i, j - i);
+        auto it = macros.find(word);
+        result += it == macros.end() ? word : it->second;
+        i = j;
+      } else {
+        result += c;
+        ++i;
+      }
+    }
+    return result;
+  };
+  while (pos <= text.size()) {
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    std::string line = text.substr(pos, end - pos);
+    std::size_t b = line.find_first_not_of(" \t");
+    bool defined = false;
+    if (!in_comment && b != std::string::npos && line.compare(b, 7, "#define") == 0) {
+      std::size_t n = line.find_first_not_of(" \t", b + 7);
+      if (n != std::string::npos && n > b + 7 && ident_start(line[n])) {
+        std::size_t e = n;
+        while (e < line.size() && ident_char(line[e])) ++e;
+        if (e >= line.size() || line[e] != '(') {
+          std::string body = e < line.size() ? line.substr(e) : "";
+          std::size_t bb = body.find_first_not_of(" \t");
+          body = bb == std::string::npos ? "" : body.substr(bb);
+          while (!body.empty() && (body.back() == ' ' || body.back() == '\t' || body.back() == '\r')) body.pop_back();
+          macros[line.substr(n, e - n)] = substitute(body);
+          defined = true;
+        }
+      }
+    }
+    out += defined ? "" : substitute(line);
+    if (end < text.size()) out += '\n';
+    pos = end + 1;
+  }
+  return out;
 }
 
 std::string read_whole_file(const std::string& path, bool& ok) {
@@ -312,7 +420,7 @@ class Parser {
          const ParseOptions& options, std::set<std::string>& active_files)
       : lexer_(text, file, diag),
         file_(std::move(file)),
-        program_(program),
+        program_(&program),
         diag_(diag),
         options_(options),
         active_(active_files) {
@@ -397,6 +505,7 @@ class Parser {
       if (tok_.kind == Tok::LParen || tok_.kind == Tok::LBrace) ++depth;
       if (tok_.kind == Tok::RParen || tok_.kind == Tok::RBrace) --depth;
       if (tok_.kind == Tok::Directive || tok_.kind == Tok::Hash) return;
+      if (tok_.kind == Tok::RBrace && depth <= 0 && component_depth_ > 0) return;  // the component's end
       if (tok_.kind == Tok::Dot && depth <= 0) {
         next();
         return;
@@ -422,7 +531,8 @@ class Parser {
     if (word != "include") {
       lexer_.rest_of_line();
       tok_ = lexer_.next();
-      fail_at(at, "preprocessor directive '#" + word + "' is not supported (only #include)");
+      if (word == "define") fail_at(at, "function-like macros are not supported (only #include and #define NAME text)");
+      fail_at(at, "preprocessor directive '#" + word + "' is not supported (only #include and #define NAME text)");
     }
     if (tok_.kind != Tok::String) fail("expected a quoted file name after #include");
     Token name = next();
@@ -447,9 +557,10 @@ class Parser {
       std::string text = read_whole_file(c.string(), ok);
       auto file = std::make_shared<const std::string>(c.lexically_normal().string());
       diag_.remember_source(*file, text);
-      program_.files.push_back(*file);
+      program_->files.push_back(*file);
       active_.insert(canonical);
-      Parser inner(text, file, program_, diag_, options_, active_);
+      std::string expanded = expand_defines(text);
+      Parser inner(expanded, file, *program_, diag_, options_, active_);
       inner.parse_program();
       active_.erase(canonical);
       return;
@@ -463,6 +574,22 @@ class Parser {
     if (d.text == "decl") return declaration();
     if (d.text == "type" || d.text == "number_type" || d.text == "symbol_type") return type_declaration(d.text);
     if (d.text == "input" || d.text == "output" || d.text == "printsize") return io_directive(d.text);
+    if (d.text == "pragma") return pragma(at);
+    if (d.text == "comp") return component(at);
+    if (d.text == "functor" && tok_.kind == Tok::Ident) {
+      Token name = next();
+      lexer_.rest_of_line();
+      tok_ = lexer_.next();
+      fail_at(lexer_.at(name.line, name.column),
+              "user-defined functor '" + name.text + "' (.functor) is not supported: restock does not call C code");
+    }
+    if (d.text == "init") return init(at);
+    if (d.text == "override") {
+      if (component_depth_ == 0) fail_at(at, "'.override' can only stand in a component");
+      Token name = expect(Tok::Ident, "a relation name after .override");
+      program_->overrides.emplace_back(name.text, lexer_.at(name.line, name.column));
+      return;
+    }
     diag_.error(at, "directive '." + d.text + "' is not supported by restock");
     // Skip what belongs to it: the rest of the line, or a whole { ... } block (components).
     int depth = 0;
@@ -476,6 +603,114 @@ class Parser {
       if (depth == 0 && tok_.line != line) return;
       next();
     }
+  }
+
+  // `.pragma "key" "value"` (or `.pragma "key"`): the command-line options of Soufflé written in the
+  // program. None changes what a program derives here (magic-set and inlining transformations,
+  // provenance, profiling, job counts only choose how Soufflé evaluates), so they are read and kept
+  // for `Program::pragmas`; an unknown key gets one warning.
+  void pragma(const SourceLocation& at) {
+    Token key = expect(Tok::String, "a quoted pragma name after .pragma");
+    std::string value;
+    if (tok_.kind == Tok::String) value = next().text;
+    static const std::set<std::string> known = {"magic-transform",
+                                                "magic-transform-exclude",
+                                                "inline-exclude",
+                                                "disable-transformers",
+                                                "enable-transformers",
+                                                "legacy",
+                                                "provenance",
+                                                "jobs",
+                                                "profile",
+                                                "profile-use",
+                                                "index-stats",
+                                                "verbose",
+                                                "fact-dir",
+                                                "output-dir",
+                                                "include-dir",
+                                                "library-dir",
+                                                "libraries",
+                                                "macro",
+                                                "debug-report",
+                                                "warn",
+                                                "no-warn",
+                                                "generate",
+                                                "dl-program",
+                                                "emit-statistics",
+                                                "auto-schedule",
+                                                "parse-errors",
+                                                "show",
+                                                "RamSIPS",
+                                                "swig",
+                                                "compile",
+                                                "wno",
+                                                "generate-many",
+                                                "extra",
+                                                "live-profile"};
+    if (!known.count(key.text))
+      diag_.warning(lexer_.at(key.line, key.column), "unknown pragma '" + key.text + "' (ignored)");
+    program_->pragmas.emplace_back(key.text, value);
+    (void)at;
+  }
+
+  // Name<arg, ...>: a component with its type or relation arguments.
+  ComponentRef component_ref(const char* what) {
+    Token name = expect(Tok::Ident, what);
+    ComponentRef ref;
+    ref.name = name.text;
+    ref.location = lexer_.at(name.line, name.column);
+    if (tok_.kind == Tok::Lt) {
+      next();
+      do {
+        ref.args.push_back(expect(Tok::Ident, "a type or relation name as a component argument").text);
+      } while (tok_.kind == Tok::Comma && (next(), true));
+      expect(Tok::Gt, "'>' to close the component's arguments");
+    }
+    return ref;
+  }
+
+  // .comp Name<T, ...> : Base<...>, ... { items }
+  void component(const SourceLocation& at) {
+    auto comp = std::make_shared<Component>();
+    ComponentRef head = component_ref("a component name after .comp");
+    comp->name = head.name;
+    comp->params = head.args;
+    comp->location = head.location;
+    (void)at;
+    if (tok_.kind == Tok::Colon) {
+      next();
+      do {
+        comp->bases.push_back(component_ref("a base component name after ':'"));
+      } while (tok_.kind == Tok::Comma && (next(), true));
+    }
+    expect(Tok::LBrace, "'{' to open the component's body");
+    Program* outer = program_;
+    program_ = &comp->body;
+    ++component_depth_;
+    while (tok_.kind != Tok::RBrace && tok_.kind != Tok::End) {
+      try {
+        item();
+      } catch (SyntaxError&) {
+        depth_ = 0;
+        recover();
+      }
+    }
+    --component_depth_;
+    program_ = outer;
+    expect(Tok::RBrace, "'}' to close the component's body");
+    program_->components.push_back(std::move(comp));
+  }
+
+  // .init instance = Component<args>
+  void init(const SourceLocation& at) {
+    Token name = expect(Tok::Ident, "an instance name after .init");
+    ComponentInit i;
+    i.instance = name.text;
+    i.location = lexer_.at(name.line, name.column);
+    (void)at;
+    expect(Tok::Eq, "'=' after the instance name");
+    i.component = component_ref("a component name after '='");
+    program_->inits.push_back(std::move(i));
   }
 
   void declaration() {
@@ -496,7 +731,7 @@ class Parser {
         do {
           Token attr = expect(Tok::Ident, "an attribute name");
           expect(Tok::Colon, "':' and a type after the attribute name");
-          if (tok_.kind == Tok::LBracket) fail("record types are not supported by restock");
+          if (tok_.kind == Tok::LBracket) fail("a record type is declared with .type NAME = [...] and named here");
           Token type = expect(Tok::Ident, "a type name");
           decl.attributes.push_back(
               {attr.text, type.text, lexer_.at(type.line, type.column), lexer_.at(attr.line, attr.column)});
@@ -505,20 +740,50 @@ class Parser {
       expect(Tok::RParen, "')' to close the attribute list");
       // Storage qualifiers: btree and brie only choose a data structure in Soufflé.
       while (tok_.kind == Tok::Ident) {
-        if (tok_.text == "btree" || tok_.text == "brie" || tok_.text == "btree_delete") {
+        // Evaluation hints that do not change what is derived: inlining, magic sets, overriding.
+        static const std::set<std::string> neutral = {"btree",     "brie",  "btree_delete", "inline",
+                                                      "no_inline", "magic", "no_magic",     "overridable"};
+        if (neutral.count(tok_.text)) {
+          if (tok_.text == "overridable") decl.overridable = true;
           next();
           continue;
         }
-        static const std::set<std::string> unsupported = {"eqrel",    "inline",      "no_inline", "magic",
-                                                          "no_magic", "overridable", "choice"};
-        if (unsupported.count(tok_.text)) fail("relation qualifier '" + tok_.text + "' is not supported by restock");
+        if (tok_.text == "eqrel") {
+          decl.eqrel = true;
+          decl.qualifier_location = here();
+          next();
+          continue;
+        }
+        if (tok_.text == "choice" && next_is(Tok::Minus)) {
+          decl.qualifier_location = here();
+          next();
+          next();
+          if (tok_.kind != Tok::Ident || tok_.text != "domain") fail("expected 'choice-domain'");
+          next();
+          // choice-domain a, (b, c), ...: a comma followed by `name(` starts the next declaration.
+          do {
+            std::vector<std::string> domain;
+            if (tok_.kind == Tok::LParen) {
+              next();
+              do {
+                domain.push_back(expect(Tok::Ident, "an attribute name").text);
+              } while (tok_.kind == Tok::Comma && (next(), true));
+              expect(Tok::RParen, "')' to close the choice domain");
+            } else {
+              domain.push_back(expect(Tok::Ident, "an attribute name after choice-domain").text);
+            }
+            decl.choice_domains.push_back(std::move(domain));
+          } while (tok_.kind == Tok::Comma && !comma_starts_declaration() && (next(), true));
+          continue;
+        }
+        if (!next_is(Tok::LParen)) fail("unknown relation qualifier '" + tok_.text + "'");
         break;  // the next clause starts here
       }
       for (const auto& n : names) {
         RelationDecl copy = decl;
         copy.name = n.text;
         copy.location = lexer_.at(n.line, n.column);
-        program_.relations.push_back(std::move(copy));
+        program_->relations.push_back(std::move(copy));
       }
     } while (tok_.kind == Tok::Comma && (next(), true));
   }
@@ -535,18 +800,50 @@ class Parser {
       t.supertypes.push_back(expect(Tok::Ident, "a base type after '<:'").text);
     } else if (tok_.kind == Tok::Eq) {
       next();
-      if (tok_.kind == Tok::LBracket) fail("record types are not supported by restock");
-      t.is_union = true;
-      t.supertypes.push_back(expect(Tok::Ident, "a type name").text);
-      if (tok_.kind == Tok::LParen) fail("algebraic data types are not supported by restock");
-      while (tok_.kind == Tok::Pipe) {
+      if (tok_.kind == Tok::LBracket) {
+        // A record type: [name: type, ...]
         next();
-        t.supertypes.push_back(expect(Tok::Ident, "a type name after '|'").text);
+        t.is_record = true;
+        t.fields = fields(Tok::RBracket, "']' to close the record type");
+      } else if (tok_.kind == Tok::Ident && next_is(Tok::LBrace)) {
+        // An algebraic data type: Branch {name: type, ...} | Branch {} | ...
+        t.is_adt = true;
+        do {
+          Token b = expect(Tok::Ident, "a branch name");
+          Branch branch;
+          branch.name = b.text;
+          branch.location = lexer_.at(b.line, b.column);
+          expect(Tok::LBrace, "'{' after the branch name");
+          branch.fields = fields(Tok::RBrace, "'}' to close the branch's fields");
+          t.branches.push_back(std::move(branch));
+        } while (tok_.kind == Tok::Pipe && (next(), true));
+      } else {
+        t.is_union = true;
+        t.supertypes.push_back(expect(Tok::Ident, "a type name").text);
+        while (tok_.kind == Tok::Pipe) {
+          next();
+          t.supertypes.push_back(expect(Tok::Ident, "a type name after '|'").text);
+        }
       }
     } else {
       fail("expected '<:' or '=' after the type name");
     }
-    program_.types.push_back(std::move(t));
+    program_->types.push_back(std::move(t));
+  }
+
+  // name: type, ... up to `close` (consumed).
+  std::vector<Field> fields(Tok close, const char* what) {
+    std::vector<Field> out;
+    if (tok_.kind != close) {
+      do {
+        Token name = expect(Tok::Ident, "a field name");
+        expect(Tok::Colon, "':' and a type after the field name");
+        Token type = expect(Tok::Ident, "a type name");
+        out.push_back({name.text, type.text, lexer_.at(type.line, type.column)});
+      } while (tok_.kind == Tok::Comma && (next(), true));
+    }
+    expect(close, what);
+    return out;
   }
 
   void io_directive(const std::string& word) {
@@ -574,7 +871,7 @@ class Parser {
         }
         expect(Tok::RParen, "')' to close the parameters");
       }
-      program_.directives.push_back(std::move(d));
+      program_->directives.push_back(std::move(d));
     } while (tok_.kind == Tok::Comma && (next(), true));
   }
 
@@ -600,8 +897,8 @@ class Parser {
         c.head = head;
         c.body = body;
         c.location = at;
-        c.id = static_cast<std::uint32_t>(program_.clauses.size());
-        program_.clauses.push_back(std::move(c));
+        c.id = static_cast<std::uint32_t>(program_->clauses.size());
+        program_->clauses.push_back(std::move(c));
       }
     }
   }
@@ -701,6 +998,27 @@ class Parser {
     return paren_subbody_[key];
   }
 
+  // With tok_ at ',': whether `name(` follows (another relation of the same .decl).
+  bool comma_starts_declaration() {
+    Lexer probe = lexer_;
+    Token a = probe.next();
+    Token b = probe.next();
+    return a.kind == Tok::Ident && (b.kind == Tok::LParen || b.kind == Tok::Comma);
+  }
+
+  // With tok_ at '(': whether the token after the matching ')' continues an expression.
+  bool operator_after_parens() {
+    Lexer probe = lexer_;
+    int depth = 1;
+    while (depth > 0) {
+      Token t = probe.next();
+      if (t.kind == Tok::End) return false;
+      if (t.kind == Tok::LParen) ++depth;
+      if (t.kind == Tok::RParen) --depth;
+    }
+    return starts_expression_tail(probe.next());
+  }
+
   bool next_is(Tok kind) {
     Lexer probe = lexer_;
     return probe.next().kind == kind;
@@ -776,10 +1094,16 @@ class Parser {
       }
       return constraint_after(l, variable_or_call(word));
     }
+    // `bnot X > 0`, `lnot(X) = 1`: a unary word operator starts an expression, not an atom.
+    if (tok_.kind == Tok::Ident && (tok_.text == "bnot" || tok_.text == "lnot"))
+      return constraint_after(l, expression());
     if (tok_.kind == Tok::Ident) {
       Token name = next();
       Functor f;
-      if (tok_.kind == Tok::LParen && !is_builtin_functor(name.text, f) && !is_aggregate_word(name.text)) {
+      // A functor's name followed by a parenthesis is an atom when no operator follows the
+      // matching ')': a relation may be named `ord` or `range`.
+      if (tok_.kind == Tok::LParen &&
+          ((!is_builtin_functor(name.text, f) && !is_aggregate_word(name.text)) || !operator_after_parens())) {
         l.kind = Literal::Kind::Positive;
         l.atom = atom(name);
         return l;
@@ -942,9 +1266,47 @@ class Parser {
         return inner;
       }
       case Tok::Ident: return primary_from_ident(next());
-      case Tok::Dollar: fail("autoincrement '$' is not supported by restock");
-      case Tok::At: fail("user-defined functors '@name' are not supported by restock");
-      case Tok::LBracket: fail("records '[...]' are not supported by restock");
+      case Tok::Dollar: {
+        // An ADT value: $Branch(args) or $Branch.
+        next();
+        if (tok_.kind != Tok::Ident)
+          fail_at(at, "expected a branch name after '$' (an ADT constructor such as $Leaf(1))");
+        Expr call;
+        call.kind = Expr::Kind::Call;
+        call.functor = Functor::Adt;
+        call.location = at;
+        call.text = next().text;
+        if (tok_.kind == Tok::LParen) {
+          next();
+          if (tok_.kind != Tok::RParen) {
+            do {
+              call.args.push_back(expression());
+            } while (tok_.kind == Tok::Comma && (next(), true));
+          }
+          expect(Tok::RParen, "')' to close the constructor's arguments");
+        }
+        return call;
+      }
+      case Tok::At: {
+        next();
+        std::string name = tok_.kind == Tok::Ident ? tok_.text : "";
+        fail_at(at, "user-defined functor '@" + name + "' is not supported: restock does not call C code");
+      }
+      case Tok::LBracket: {
+        // A record: [a, b, ...]
+        next();
+        Expr call;
+        call.kind = Expr::Kind::Call;
+        call.functor = Functor::Record;
+        call.location = at;
+        if (tok_.kind != Tok::RBracket) {
+          do {
+            call.args.push_back(expression());
+          } while (tok_.kind == Tok::Comma && (next(), true));
+        }
+        expect(Tok::RBracket, "']' to close the record");
+        return call;
+      }
       default: fail("expected an expression, found " + describe(tok_));
     }
   }
@@ -1012,6 +1374,11 @@ class Parser {
     v.kind = Expr::Kind::Variable;
     v.text = name.text;
     v.location = at;
+    if (name.text == "nil") {
+      v.kind = Expr::Kind::Call;
+      v.functor = Functor::Nil;
+      v.text.clear();
+    }
     return v;
   }
 
@@ -1023,6 +1390,8 @@ class Parser {
       case Functor::Min:
       case Functor::Max: ok = n >= 1; break;
       case Functor::Substr: ok = n == 3; break;
+      case Functor::Range: ok = n == 2 || n == 3; break;
+      case Functor::Autoinc: ok = n == 0; break;
       default: ok = n == 1;
     }
     if (!ok) fail_at(call.location, "wrong number of arguments (" + std::to_string(n) + ") for functor '" + name + "'");
@@ -1081,11 +1450,12 @@ class Parser {
     Nest& operator=(const Nest&) = delete;
   };
   int depth_ = 0;
+  int component_depth_ = 0;
   std::unordered_map<std::uint64_t, bool> paren_subbody_;
 
   Lexer lexer_;
   std::shared_ptr<const std::string> file_;
-  Program& program_;
+  Program* program_;  // where items go: the program, or the body of the component being read
   Diagnostics& diag_;
   const ParseOptions& options_;
   std::set<std::string>& active_;
@@ -1103,7 +1473,8 @@ bool parse_string(const std::string& text, const std::string& name, Program& pro
   std::set<std::string> active;
   std::error_code ec;
   active.insert(std::filesystem::weakly_canonical(name, ec).string());
-  Parser p(text, file, program, diag, options, active);
+  std::string expanded = expand_defines(text);
+  Parser p(expanded, file, program, diag, options, active);
   p.parse_program();
   return diag.error_count() == errors;
 }

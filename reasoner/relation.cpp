@@ -107,6 +107,10 @@ bool Relation::insert(const Value* values, TupleId* id_out) {
     }
     pos = (pos + 1) & mask;
   }
+  if (filter_ && !filter_->admit(values)) {
+    if (id_out) *id_out = kNoTuple;
+    return false;
+  }
   TupleId id = size_;
   append(values);
   set_[pos] = id;
@@ -228,6 +232,7 @@ std::unique_ptr<Relation> Relation::empty_like() const {
 }
 
 void Relation::clear() {
+  if (filter_) filter_->reset();
   size_ = 0;
   live_ = 0;
   death_.clear();
@@ -252,6 +257,7 @@ std::size_t Relation::memory_bytes() const {
   bytes += set_.capacity() * sizeof(TupleId) + death_.capacity() * sizeof(std::uint32_t);
   bytes += removed_.capacity() * sizeof(TupleId);
   for (const auto& ix : indexes_) bytes += (ix->slots_.capacity() + ix->next_.capacity()) * sizeof(TupleId);
+  if (filter_) bytes += filter_->memory_bytes();
   return bytes;
 }
 

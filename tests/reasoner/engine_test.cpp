@@ -416,6 +416,43 @@ TEST(EngineTest, ExplainAfterIncrementalUpdates) {
 // ----------------------------------------------------------------------------------------------
 // Incremental updates
 
+// An equivalence relation cannot undo a union: removing the link that joined two classes splits
+// them again only if the stratum is evaluated from its input facts (and its change list says so).
+TEST(EngineTest, RetractingALinkSplitsAnEquivalenceClass) {
+  Engine e;
+  load(e,
+       ".decl link(a: number, b: number)\n.decl same(a: number, b: number) eqrel\n"
+       "same(A, B) :- link(A, B).\n.decl size(n: number)\nsize(N) :- N = count : { same(_, _) }.\n"
+       "link(1, 2). link(3, 4).\n");
+  ASSERT_TRUE(e.add_fact("link(2, 3)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(rows(e, "size"), (std::vector<std::string>{"size(16)"}));  // one class of four
+  e.set_track_changes(true);
+  ASSERT_TRUE(e.retract_fact("link(2, 3)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(rows(e, "size"), (std::vector<std::string>{"size(8)"}));  // two classes of two
+  auto same = rows(e, "same");
+  EXPECT_EQ(std::count(same.begin(), same.end(), "same(1, 3)"), 0);
+  EXPECT_EQ(std::count(same.begin(), same.end(), "same(3, 4)"), 1);
+  bool size_changed = false;
+  for (const auto& rel : e.last_changes().relations) size_changed = size_changed || rel.relation == "size";
+  EXPECT_TRUE(size_changed);
+}
+
+// A choice-domain relation cannot free a key: when the tuple that took it goes, the next one may.
+TEST(EngineTest, RetractingTheChosenTupleLetsAnotherTakeTheKey) {
+  Engine e;
+  load(e,
+       ".decl offer(p: symbol, d: number)\n.decl pick(p: symbol, d: number) choice-domain p\n"
+       "pick(P, D) :- offer(P, D).\noffer(\"a\", 1).\n");
+  ASSERT_TRUE(e.add_fact("offer(\"a\", 2)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(rows(e, "pick"), (std::vector<std::string>{"pick(\"a\", 1)"}));
+  ASSERT_TRUE(e.retract_fact("offer(\"a\", 1)"));
+  ASSERT_TRUE(e.evaluate());
+  EXPECT_EQ(rows(e, "pick"), (std::vector<std::string>{"pick(\"a\", 2)"}));
+}
+
 TEST(EngineTest, AddFactAndRetractFactUpdateDerivedRelations) {
   Engine e;
   load(e, kTc);
