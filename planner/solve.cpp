@@ -70,8 +70,8 @@ std::optional<Solution> solve(const pddl::Domain& domain, const pddl::Problem& p
     // Every plan is checked by the validator, which shares no code with the grounder or search.
     s.validation = validate(domain, problem, s.plan);
     if (!s.validation.valid && result.unshortened) {
-      diag.warning({}, "the shortened plan does not validate (" + s.validation.summary() +
-                           "); the plan as searched is used");
+      diag.warning(
+          {}, "the shortened plan does not validate (" + s.validation.summary() + "); the plan as searched is used");
       s.plan = std::move(*result.unshortened);
       s.makespan = s.plan.makespan();
       s.validation = validate(domain, problem, s.plan);

@@ -13,10 +13,10 @@
 
 #include "planner/ground/grounder.h"
 #include "planner/kb_problem.h"
-#include "planner/store_bound.h"
 #include "planner/pddl/parser.h"
 #include "planner/plan.h"
 #include "planner/solve.h"
+#include "planner/store_bound.h"
 #include "queries/commands.h"
 #include "reasoner/knowledge/store.h"
 

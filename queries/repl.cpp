@@ -12,8 +12,8 @@
 #include <unistd.h>
 
 #include "planner/kb_problem.h"
-#include "planner/store_bound.h"
 #include "planner/solve.h"
+#include "planner/store_bound.h"
 #include "queries/format.h"
 #include "reasoner/parser.h"
 #include "reasoner/relation.h"

@@ -25,9 +25,9 @@
 #include <unistd.h>
 
 #include "planner/kb_problem.h"
-#include "planner/store_bound.h"
 #include "planner/pddl/parser.h"
 #include "planner/solve.h"
+#include "planner/store_bound.h"
 #include "queries/commands.h"
 #include "queries/format.h"
 #include "queries/gantt.h"
@@ -147,7 +147,8 @@ std::optional<Planned> plan_stage(knowledge::Store& store, const RunOptions& o, 
   options.time_limit_s = o.time_limit;
   if (style == planner::DomainStyle::Clean) options.known_bound = planner::store_makespan_bound(problem);
   // A long plan (thousands of products) shows its progress on a terminal.
-  if (!o.quiet && isatty(2)) options.progress = [](const std::string& line) { std::cerr << "restock run: " << line << "\n"; };
+  if (!o.quiet && isatty(2))
+    options.progress = [](const std::string& line) { std::cerr << "restock run: " << line << "\n"; };
   if (!o.simulate) prepare_last_search(options);  // a simulated run may replan: searches after this one
   auto solution = planner::solve(domain, problem, options, diag);
   std::cerr << diag.format_all();

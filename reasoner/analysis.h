@@ -58,10 +58,10 @@ struct RelationSchema {
   std::vector<std::string> type_names;
   std::vector<BaseType> types;
   SourceLocation location;
-  bool has_rules = false;  // some clause with a body derives it
-  bool has_facts = false;  // facts in the program
-  bool is_input = false;   // .input
-  bool eqrel = false;      // an equivalence relation (eqrel.h)
+  bool has_rules = false;                                  // some clause with a body derives it
+  bool has_facts = false;                                  // facts in the program
+  bool is_input = false;                                   // .input
+  bool eqrel = false;                                      // an equivalence relation (eqrel.h)
   std::vector<std::vector<std::uint32_t>> choice_domains;  // columns of each choice-domain
 };
 

@@ -205,7 +205,7 @@ class Executor {
     std::vector<Value> values;
   };
   std::map<std::pair<const Step*, std::vector<Value>>, SortedColumn> sorted_columns_;  // range_count
-  std::uint32_t autoinc_ = 0;  // the next value of autoinc()
+  std::uint32_t autoinc_ = 0;                                                          // the next value of autoinc()
 };
 
 }  // namespace restock::reasoner

@@ -19,9 +19,9 @@ namespace restock::planner {
 struct SearchOptions {
   double time_limit_s = 10.0;  // seconds of CPU, including the improvement phase
   double epsilon = 0.001;
-  bool anytime = true;      // keep improving makespan after the first plan
-  bool agenda = true;       // plan many independent goals part after part first
-  bool symmetry = true;     // expand one of the successors that differ by interchangeable objects
+  bool anytime = true;   // keep improving makespan after the first plan
+  bool agenda = true;    // plan many independent goals part after part first
+  bool symmetry = true;  // expand one of the successors that differ by interchangeable objects
   // A lower bound on every plan's makespan that the caller proved for this task (e.g.
   // store_makespan_bound); the search reports the larger of it and its own, and stops improving
   // at it. 0: none.

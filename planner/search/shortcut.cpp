@@ -304,7 +304,8 @@ class Shortener {
       }
       for (std::size_t s : open) {
         const GroundAction& o = task_.actions[steps_[s].action];
-        if (o.invariant.kind != Formula::Kind::True && !holds(o.invariant, StateView{atoms, fluents, steps_[s].duration}))
+        if (o.invariant.kind != Formula::Kind::True &&
+            !holds(o.invariant, StateView{atoms, fluents, steps_[s].duration}))
           return false;
       }
     }

@@ -11,8 +11,8 @@
 #pragma once
 
 #include <cstdint>
-#include <string>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "planner/task.h"
@@ -55,9 +55,9 @@ class ObjectSymmetry {
   }
   static bool is_touched(std::uint32_t slot, const Touched& touched) { return touched[slot >> 6] >> (slot & 63) & 1; }
 
-  std::vector<std::string> names_;                        // per slot
-  std::vector<std::uint32_t> group_of_;                   // per slot
-  std::vector<std::vector<std::uint32_t>> group_slots_;   // per group, in order
+  std::vector<std::string> names_;                       // per slot
+  std::vector<std::uint32_t> group_of_;                  // per slot
+  std::vector<std::vector<std::uint32_t>> group_slots_;  // per group, in order
   bool gave_up_ = false;
   std::vector<std::vector<std::uint32_t>> action_slots_;  // per action: slots it mentions, sorted
   std::vector<std::vector<std::uint32_t>> til_slots_;     // per timed literal

@@ -16,9 +16,9 @@
 #include <yaml-cpp/yaml.h>
 
 #include "planner/kb_problem.h"
-#include "planner/store_bound.h"
 #include "planner/pddl/parser.h"
 #include "planner/solve.h"
+#include "planner/store_bound.h"
 #include "simulator/control/controllers.h"
 #include "simulator/dispatch/eyes.h"
 #include "simulator/model/kinematics.h"

@@ -79,7 +79,8 @@ double best_makespan(const Loaded& l, double seconds) {
 TEST(StoreBound, OneRobotOwesEveryTripAndTheWaysBackButTheLast) {
   // Two products from the stock table to the bin: reach 2, then per product pick 6 + carry 6
   // (through the fridge) + place 4, and one way back of 6 in between: 2 + 16 + 6 + 16 = 40.
-  Loaded l = load(problem("r1", "(robot-at r1 w0) (on a stock) (on b stock) (store-in a bin) (store-in b bin)", "(on a bin) (on b bin)", "a b - product"));
+  Loaded l = load(problem("r1", "(robot-at r1 w0) (on a stock) (on b stock) (store-in a bin) (store-in b bin)",
+                          "(on a bin) (on b bin)", "a b - product"));
   EXPECT_NEAR(store_makespan_bound(l.problem), 40.0, 1e-9);
   double best = best_makespan(l, 5.0);
   EXPECT_GE(best, 40.0);
@@ -91,7 +92,8 @@ TEST(StoreBound, WorkIsSharedByTheRobotsThatCanDoIt) {
   // Four products to the fridge, two robots: each product is pick 6 + carry 3 + place 4 = 13 and
   // a way back of 3; the first pick costs each robot 2. (4 x 13 + 4 x 3 - 2 x 3 + 2 x 2) / 2 = 31;
   // one robot alone would owe 2 + 52 + 9 = 63, so two share it.
-  Loaded l = load(problem("r1 r2", "(robot-at r1 w0) (robot-at r2 w0) (on a stock) (on b stock) (on c stock) (on d stock) "
+  Loaded l = load(problem("r1 r2",
+                          "(robot-at r1 w0) (robot-at r2 w0) (on a stock) (on b stock) (on c stock) (on d stock) "
                           "(store-in a fridge) (store-in b fridge) (store-in c fridge) (store-in d fridge)",
                           "(on a fridge) (on b fridge) (on c fridge) (on d fridge)", "a b c d - product"));
   EXPECT_NEAR(store_makespan_bound(l.problem), 31.0, 1e-9);
@@ -100,16 +102,18 @@ TEST(StoreBound, WorkIsSharedByTheRobotsThatCanDoIt) {
 
 TEST(StoreBound, OneLongTripBoundsWhatManyRobotsCannotSplit) {
   // One product, three robots: only one robot can carry it (2 + 6 + 6 + 4 = 18).
-  Loaded l = load(problem("r1 r2 r3", "(robot-at r1 w0) (robot-at r2 w0) (robot-at r3 w0) (on a stock) (store-in a bin)", "(on a bin)",
-                          "a - product"));
+  Loaded l =
+      load(problem("r1 r2 r3", "(robot-at r1 w0) (robot-at r2 w0) (robot-at r3 w0) (on a stock) (store-in a bin)",
+                   "(on a bin)", "a - product"));
   EXPECT_NEAR(store_makespan_bound(l.problem), 18.0, 1e-9);
   EXPECT_GE(best_makespan(l, 2.0), 18.0);
 }
 
 TEST(StoreBound, HeldAndPlacedProductsOweOnlyWhatIsLeft) {
   // r1 stands at the stock table holding a; b is already in the bin: a costs carry 6 + place 4.
-  Loaded l = load(problem("r1", "(robot-at r1 w1) (holding r1 a) (loaded r1) (on b bin) (store-in a bin) (store-in b bin)", "(on a bin) (on b bin)",
-                          "a b - product"));
+  Loaded l =
+      load(problem("r1", "(robot-at r1 w1) (holding r1 a) (loaded r1) (on b bin) (store-in a bin) (store-in b bin)",
+                   "(on a bin) (on b bin)", "a b - product"));
   EXPECT_NEAR(store_makespan_bound(l.problem), 10.0, 1e-9);
   EXPECT_GE(best_makespan(l, 2.0), 10.0);
 }
@@ -165,17 +169,18 @@ TEST(Shortcut, TwoMovesInARowBecomeTheShorterDirectOne) {
 
 // The waypoint in between is where the robot puts a down and picks it up again: the moves stay.
 TEST(Shortcut, AMoveWhoseEndIsUsedStays) {
-  std::string text = problem("r1", "(robot-at r1 w1) (on a stock) (store-in a fridge) (store-in a bin)", "(on a bin)",
-                             "a - product");
+  std::string text =
+      problem("r1", "(robot-at r1 w1) (on a stock) (store-in a fridge) (store-in a bin)", "(on a bin)", "a - product");
   text.replace(text.find("(= (travel-time w1 w3) 10)"), 26, "(= (travel-time w1 w3) 5)");
   Loaded l = load(text);
   ShortcutStats stats;
-  auto shorter = shortcut_plan(ground_task(l), read_plan("0.000: (pick r1 a stock w1) [6.000]\n"
-                                                         "6.001: (move r1 w1 w2) [3.000]\n"
-                                                         "9.002: (place r1 a fridge w2) [4.000]\n"
-                                                         "13.003: (pick r1 a fridge w2) [6.000]\n"
-                                                         "19.004: (move r1 w2 w3) [3.000]\n"
-                                                         "22.005: (place r1 a bin w3) [4.000]\n"),
+  auto shorter = shortcut_plan(ground_task(l),
+                               read_plan("0.000: (pick r1 a stock w1) [6.000]\n"
+                                         "6.001: (move r1 w1 w2) [3.000]\n"
+                                         "9.002: (place r1 a fridge w2) [4.000]\n"
+                                         "13.003: (pick r1 a fridge w2) [6.000]\n"
+                                         "19.004: (move r1 w2 w3) [3.000]\n"
+                                         "22.005: (place r1 a bin w3) [4.000]\n"),
                                0.001, nullptr, &stats);
   EXPECT_EQ(stats.merged, 0u);
   EXPECT_FALSE(shorter.has_value());
