@@ -908,13 +908,8 @@ bool Executor::match(const CExpr& p, Value v) {
                                             symbols_.shape_info(shape).fields.size() != p.args.size())
           return false;
         // The fields are copied: matching may intern records, which moves the table.
-        Value small[8];
-        std::vector<Value> big;
-        Value* f = small;
-        if (p.args.size() > 8) {
-          big.resize(p.args.size());
-          f = big.data();
-        }
+        KeyBuffer fields(p.args.size());
+        Value* f = fields.data();
         std::copy(symbols_.record_fields(v), symbols_.record_fields(v) + p.args.size(), f);
         for (std::size_t j = 0; j < p.args.size(); ++j)
           if (!match(p.args[j], f[j])) return false;
