@@ -1,11 +1,14 @@
 #include "reasoner/engine.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -222,37 +225,106 @@ class InsertSink : public BatchSink {
   RelationState& head_;
 };
 
-/// For a part of a plan's delta run on a thread of its own: keeps each solution's head tuple
-/// that the head relation does not hold yet, once, with the height of its first derivation, for
-/// the caller to insert. Reads the shared relations only: nothing changes while the parts run.
+/// Stops the threads of a split run that insert into the head together while one of them makes
+/// the head's set larger (Relation::grow_concurrent), as one thread's insertions would.
+class RoomKeeper {
+ public:
+  RoomKeeper(Relation& head, unsigned threads) : head_(head), active_(threads) {}
+  /// By a thread whose insertion found no room: returns when there is more.
+  void need_room() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    requested_ = true;
+    pending_.store(true, std::memory_order_relaxed);
+    arrive(lock);
+  }
+  /// By each thread between batches: takes part in a growth another thread asked for.
+  void poll() {
+    if (!pending_.load(std::memory_order_relaxed)) return;
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (requested_) arrive(lock);
+  }
+  /// By a thread that has no more work.
+  void leave() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    --active_;
+    if (requested_ && waiting_ == active_) grow();
+  }
+
+ private:
+  void arrive(std::unique_lock<std::mutex>& lock) {
+    ++waiting_;
+    if (waiting_ == active_) {
+      grow();
+      return;
+    }
+    const std::uint64_t epoch = epoch_;
+    done_.wait(lock, [&] { return epoch_ != epoch; });
+  }
+  void grow() {
+    head_.grow_concurrent();
+    requested_ = false;
+    pending_.store(false, std::memory_order_relaxed);
+    waiting_ = 0;
+    ++epoch_;
+    done_.notify_all();
+  }
+  Relation& head_;
+  std::mutex mutex_;
+  std::condition_variable done_;
+  std::atomic<bool> pending_{false};
+  bool requested_ = false;
+  unsigned active_;
+  unsigned waiting_ = 0;
+  std::uint64_t epoch_ = 0;
+};
+
+/// For a part of a plan's delta run on a thread of its own. Reads the shared relations and
+/// either inserts into the head at once, beside the other parts (Relation::insert_concurrent), or
+/// keeps each solution's head tuple that the head relation does not hold yet, once, with the
+/// height of its first derivation, for the caller to insert afterwards (when the head has an
+/// insert filter, with heights on, or when the concurrent room runs out).
 /// Each sink has cache lines of its own: the counters it writes per solution, on a line shared
 /// with the next sink, made a split run of sg rand-1k-5k take 0.74 s instead of 0.51 s.
 class alignas(64) PartSink : public BatchSink {
  public:
   PartSink(const RelationState& head, const Plan& plan, const std::vector<char>& same_stratum,
-           const std::vector<RelationState>& all, bool heights)
+           const std::vector<RelationState>& all, bool heights, RoomKeeper* keeper)
       : BatchSink(plan, same_stratum, all, heights),
         found(std::make_unique<Relation>("part", head.data->arity())),
+        keeper_(keeper),
         head_(head) {}
-  std::unique_ptr<Relation> found;     // the new tuples, in order of first derivation
+  std::unique_ptr<Relation> found;     // the new tuples left to insert, in order of first derivation
   std::vector<std::uint32_t> heights;  // per tuple of `found`
+  Relation::IdBlock block;             // for insert_concurrent
+  std::size_t inserted = 0;            // by insert_concurrent
 
  private:
   void store(Value* tuples, std::size_t n) override {
     TupleId stored[kBatch];
     std::uint32_t tuple_heights[kBatch];
-    head_.data->find_batch(tuples, n, stored);
+    Relation& head = *head_.data;
+    if (keeper_) keeper_->poll();
+    head.find_batch(tuples, n, stored);
     std::size_t kept = 0;
     for (std::size_t i = 0; i < n; ++i) {
       if (stored[i] != kNoTuple) continue;
-      if (kept != i) std::copy_n(tuples + i * width_, width_, tuples + kept * width_);
+      const Value* t = tuples + i * width_;
+      if (keeper_) {
+        Relation::Added a;
+        while ((a = head.insert_concurrent(t, head.hash(t), block)) == Relation::Added::Full) keeper_->need_room();
+        inserted += a == Relation::Added::New;
+        continue;
+      }
+      if (kept != i) std::copy_n(t, width_, tuples + kept * width_);
       tuple_heights[kept++] = height(i);
     }
+    if (kept == 0) return;
     bool fresh[kBatch];
     found->insert_batch(tuples, kept, fresh);
     for (std::size_t i = 0; i < kept; ++i)
       if (fresh[i]) heights.push_back(tuple_heights[i]);
   }
+  RoomKeeper* keeper_;  // when inserting into the head at once
   const RelationState& head_;
 };
 
@@ -421,6 +493,8 @@ struct Engine::Impl {
   /// own; the tuples found are inserted afterwards, part by part. Returns how many were new.
   std::size_t run_in_parts(const Plan& p, const std::vector<Range>& ranges, const std::vector<char>& same_stratum,
                            std::size_t& emitted);
+  /// Whether a split run's threads insert into the head themselves (Relation::insert_concurrent).
+  bool concurrent_insertion(const RelationState& head) const { return !heights && !head.data->insert_filter(); }
   /// Per plan, whether its last run derived at least kKnownRatio solutions per new tuple.
   static constexpr std::size_t kKnownRatio = 8;
   static constexpr std::size_t kRatioSample = 1024;  // solutions a run needs to tell
@@ -487,6 +561,10 @@ bool Engine::Impl::prepare() {
   attach_insert_filters(analysis, relation_pointers());  // eqrel, choice-domain
   compiler = std::make_unique<PlanCompiler>(analysis, relation_pointers(), symbols);
   executor = std::make_unique<Executor>(relation_pointers(), symbols);
+  // The threads' executors read the relations made above too; what was learnt of the old
+  // plans is forgotten with them.
+  helpers.clear();
+  mostly_known.clear();
 
   // Facts of the program.
   // Facts of the program. After a re-preparation the earlier ones are among the carried facts
@@ -782,22 +860,56 @@ std::size_t Engine::Impl::run_in_parts(const Plan& p, const std::vector<Range>& 
   ++stats.split_runs;
   RelationState& head = rels[p.head_relation];
   const Range delta = ranges[static_cast<std::size_t>(p.delta_atom)];
-  const TupleId part = (delta.hi - delta.lo + jobs - 1) / jobs;
+  // Ids are given out in no fixed order when the threads insert: only without heights, which
+  // explanations and updates read by id.
+  const bool concurrent = concurrent_insertion(head);
   std::vector<std::vector<Range>> part_ranges(jobs, ranges);
   std::vector<PartSink> sinks;
   sinks.reserve(jobs);
-  for (unsigned k = 0; k < jobs; ++k) {
-    Range& r = part_ranges[k][static_cast<std::size_t>(p.delta_atom)];
-    r.lo = std::min(delta.hi, delta.lo + k * part);
-    r.hi = std::min(delta.hi, r.lo + part);
-    sinks.emplace_back(head, p, same_stratum, rels, heights);
+  std::unique_ptr<RoomKeeper> keeper;
+  if (concurrent) {
+    head.data->open_concurrent(0);
+    keeper = std::make_unique<RoomKeeper>(*head.data, jobs);
   }
+  for (unsigned k = 0; k < jobs; ++k) sinks.emplace_back(head, p, same_stratum, rels, heights, keeper.get());
+  // With concurrent insertion the threads take pieces of the delta until none is left (the
+  // tuples' work varies along it); otherwise each has one part, in order, so that what is
+  // inserted afterwards comes in the order one thread would find it.
+  const std::size_t d = static_cast<std::size_t>(p.delta_atom);
+  const TupleId piece = concurrent ? std::max<TupleId>(kParallelDelta / 4, (delta.hi - delta.lo) / (jobs * 32))
+                                   : (delta.hi - delta.lo + jobs - 1) / jobs;
+  std::atomic<TupleId> next{delta.lo};
+  auto work = [&](unsigned k) {
+    Executor& ex = k == 0 ? *executor : *helpers[k - 1];
+    Range& r = part_ranges[k][d];
+    if (!concurrent) {
+      r.lo = std::min(delta.hi, delta.lo + k * piece);
+      r.hi = std::min(delta.hi, r.lo + piece);
+      ex.run(p, part_ranges[k], sinks[k]);
+      return;
+    }
+    while (true) {
+      const TupleId lo = next.fetch_add(piece, std::memory_order_relaxed);
+      if (lo >= delta.hi) break;
+      r.lo = lo;
+      r.hi = std::min(delta.hi, lo + piece);
+      ex.run(p, part_ranges[k], sinks[k]);
+    }
+    keeper->leave();
+  };
   std::vector<std::thread> threads;
-  for (unsigned k = 1; k < jobs; ++k)
-    threads.emplace_back([&, k] { helpers[k - 1]->run(p, part_ranges[k], sinks[k]); });
-  executor->run(p, part_ranges[0], sinks[0]);
+  for (unsigned k = 1; k < jobs; ++k) threads.emplace_back(work, k);
+  work(0);
   for (auto& t : threads) t.join();
   std::size_t inserted = 0;
+  if (concurrent) {
+    std::vector<Relation::IdBlock> blocks;
+    for (const PartSink& sink : sinks) {
+      blocks.push_back(sink.block);
+      inserted += sink.inserted;
+    }
+    head.data->close_concurrent(blocks);
+  }
   emitted = 0;
   std::vector<Value> tuples;
   for (PartSink& sink : sinks) {
@@ -856,12 +968,14 @@ void Engine::Impl::run_semi_naive(StratumState& st) {
         if (empty) continue;
         double t0 = profile ? Profile::now() : 0;
         std::size_t inserted;
-        // Splitting pays when most solutions are tuples already stored: the threads' lookups
-        // then replace most of one thread's insertions. The plan's last run large enough to
-        // tell says whether so; until one has, the plan runs on one thread.
+        // Splitting pays when the threads insert what they find themselves, or else when most
+        // solutions are tuples already stored: the threads' lookups then replace most of one
+        // thread's insertions. The plan's last run large enough to tell says whether so; until
+        // one has, the plan runs on one thread.
         auto known = mostly_known.find(&p);
-        const bool split = jobs > 1 && delta.hi - delta.lo >= kParallelDelta && known != mostly_known.end() &&
-                           known->second && parallel_safe(p);
+        const bool split =
+            jobs > 1 && delta.hi - delta.lo >= kParallelDelta && parallel_safe(p) &&
+            (concurrent_insertion(rels[p.head_relation]) || (known != mostly_known.end() && known->second));
         std::size_t emitted;
         if (split) {
           inserted = run_in_parts(p, ranges, rv.same_stratum, emitted);

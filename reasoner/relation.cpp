@@ -72,7 +72,9 @@ TupleId Relation::find_hashed(const Value* values, std::uint64_t hash, std::uint
   std::size_t mask = set_.size() - 1;
   std::size_t pos = hash & mask;
   while (true) {
-    TupleId id = set_[pos];
+    // An acquire load: during a concurrent round another thread may claim the slot, its tuple
+    // written before.
+    TupleId id = __atomic_load_n(&set_[pos], __ATOMIC_ACQUIRE);
     if (id == kNoTuple) return kNoTuple;
     // Removed copies stay in the set (they can still be found as of an older log position), so
     // one tuple may occur several times: at most one of them present.
@@ -163,6 +165,111 @@ std::size_t Relation::insert_batch(const Value* tuples, std::size_t n, bool* fre
     }
   }
   return added;
+}
+
+void Relation::open_concurrent(std::size_t room) {
+  reserve_set(std::max<std::size_t>(static_cast<std::size_t>(size_) + room, 1));  // never an empty set
+  claimed_ = size_;
+  reserve_room();
+}
+
+void Relation::grow_concurrent() {
+  // Every id below the old end went to a block: the new ones start there. The set is filled from
+  // ids below size_ only, so the new tuples are put in again.
+  const TupleId end = std::min(claimed_, room_end_);
+  std::vector<TupleId> fresh(set_.size() * 2, kNoTuple);
+  const std::size_t mask = fresh.size() - 1;
+  for (std::size_t i = 0; i < set_.size(); ++i) {
+    const TupleId id = set_[i];
+    if (id == kNoTuple) continue;
+    std::size_t pos = hash_tuple(tuple(id)) & mask;
+    while (fresh[pos] != kNoTuple) pos = (pos + 1) & mask;
+    fresh[pos] = id;
+  }
+  set_.swap(fresh);
+  claimed_ = end;
+  reserve_room();
+}
+
+void Relation::reserve_room() {
+  // All the set has room for, under its load limit: storage for it is reserved, not touched.
+  room_end_ = static_cast<TupleId>(std::min<std::size_t>(set_.size() / 4 * 3, kNoTuple - 1));
+  const std::size_t chunks = (static_cast<std::size_t>(room_end_) + kChunkMask) >> kChunkBits;
+  while (chunks_.size() < chunks) chunks_.emplace_back(new Value[static_cast<std::size_t>(width_) << kChunkBits]);
+  if (!death_.empty() && death_.size() < (chunks_.size() << kChunkBits))
+    death_.resize(chunks_.size() << kChunkBits, kLive);
+}
+
+Relation::Added Relation::insert_concurrent(const Value* values, std::uint64_t hash, IdBlock& block) {
+  constexpr TupleId kBlock = 256;
+  const std::size_t mask = set_.size() - 1;
+  std::size_t pos = hash & mask;
+  while (true) {
+    TupleId id = __atomic_load_n(&set_[pos], __ATOMIC_ACQUIRE);
+    if (id == kNoTuple) {
+      if (block.next == block.end) {
+        const TupleId first = __atomic_fetch_add(&claimed_, kBlock, __ATOMIC_RELAXED);
+        if (first >= room_end_) return Added::Full;
+        block = {first, std::min<TupleId>(first + kBlock, room_end_)};
+      }
+      // The tuple is written under the block's next id before the id is published: a thread that
+      // reads the slot (acquire) compares against it.
+      Value* slot = slot_of(block.next);
+      std::copy_n(values, arity_, slot);
+      if (arity_ == 0) slot[0] = 0;
+      if (__atomic_compare_exchange_n(&set_[pos], &id, block.next, false, __ATOMIC_RELEASE, __ATOMIC_ACQUIRE)) {
+        ++block.next;
+        return Added::New;
+      }
+      // Another thread took the slot first: `id` now holds its tuple, which may be this one.
+    }
+    if (same_tuple(tuple(id), values) && alive(id)) return Added::Present;
+    pos = (pos + 1) & mask;
+  }
+}
+
+void Relation::close_concurrent(const std::vector<IdBlock>& blocks, std::vector<std::pair<TupleId, TupleId>>* moved) {
+  // Ids below `end` were handed out in blocks; each block's unused tail is a gap. The tuples of
+  // the highest ids move down into the gaps (a few blocks' worth at most), their set slots with
+  // them.
+  const TupleId end = std::min(claimed_, room_end_);
+  std::vector<std::pair<TupleId, TupleId>> gaps;
+  for (const IdBlock& b : blocks)
+    if (b.next < b.end) gaps.emplace_back(b.next, b.end);
+  // Ids given to no block of `blocks` (claimed by a thread whose block was not passed) would be
+  // lost: every block handed out must be here.
+  std::sort(gaps.begin(), gaps.end());
+  auto in_gap = [&](TupleId id) {
+    auto it = std::upper_bound(gaps.begin(), gaps.end(), std::make_pair(id, kNoTuple));
+    return it != gaps.begin() && id < std::prev(it)->second;
+  };
+  const std::size_t mask = set_.size() - 1;
+  TupleId top = end;  // one past the highest id that may hold a tuple
+  for (const auto& [from, to] : gaps) {
+    for (TupleId hole = from; hole < to; ++hole) {
+      while (top > hole && in_gap(top - 1)) --top;
+      if (top <= hole) break;
+      const TupleId last = --top;
+      std::copy_n(tuple(last), width_, slot_of(hole));
+      std::size_t pos = hash_tuple(tuple(hole)) & mask;
+      while (set_[pos] != last) pos = (pos + 1) & mask;
+      set_[pos] = hole;
+      if (moved) moved->emplace_back(last, hole);
+    }
+  }
+  TupleId count = end;
+  for (const auto& [from, to] : gaps) count -= to - from;
+  const TupleId first = size_;
+  size_ = count;
+  live_ += count - first;
+  claimed_ = room_end_ = 0;
+  // Storage reserved beyond the last tuple is given back.
+  const std::size_t chunks = (static_cast<std::size_t>(size_) + kChunkMask) >> kChunkBits;
+  chunks_.resize(std::max<std::size_t>(chunks, 1));
+  if (!death_.empty()) death_.resize(chunks_.size() << kChunkBits);
+  for (auto& ix : indexes_)
+    if (ix->built_)
+      for (TupleId id = first; id < size_; ++id) add_to_index(*ix, id);
 }
 
 void Relation::find_batch(const Value* tuples, std::size_t n, TupleId* ids) const {

@@ -131,6 +131,27 @@ class Relation {
   /// are in flight at once, which pays when the set is larger than the caches. Returns how many
   /// were new.
   std::size_t insert_batch(const Value* tuples, std::size_t n, bool* fresh = nullptr);
+  /// Insertion from several threads at once, while they also find(): a semi-naive round split
+  /// between threads inserts what it derives as it goes. open_concurrent(room) makes room for at
+  /// least `room` more tuples; threads then call insert_concurrent(), each with a block of ids of
+  /// its own; close_concurrent() takes every thread's block back, closes the gaps the blocks left
+  /// in the ids and adds the new tuples to the built indexes. New tuples get ids in no fixed
+  /// order. Not with an insert filter; nothing but find() and insert_concurrent() in between.
+  struct IdBlock {
+    TupleId next = 0;  // the id the next new tuple takes
+    TupleId end = 0;
+  };
+  void open_concurrent(std::size_t room);
+  enum class Added { New, Present, Full };
+  /// Inserts unless present; `hash` is hash(values). Full: the room is used up, nothing happened.
+  Added insert_concurrent(const Value* values, std::uint64_t hash, IdBlock& block);
+  /// More room (the set doubles); only while no thread inserts or finds.
+  void grow_concurrent();
+  /// Every thread's block. `moved` (if given) receives, for each tuple whose id changed to close
+  /// a gap, its (old id, new id).
+  void close_concurrent(const std::vector<IdBlock>& blocks, std::vector<std::pair<TupleId, TupleId>>* moved = nullptr);
+  /// The hash of a tuple of this relation's arity, as insert_concurrent() takes it.
+  std::uint64_t hash(const Value* values) const { return hash_tuple(values); }
   /// find() for `n` tuples stored one after another, with their accesses overlapping as in
   /// insert_batch(); `ids[i]` receives tuple i's id or kNoTuple.
   void find_batch(const Value* tuples, std::size_t n, TupleId* ids) const;
@@ -227,16 +248,24 @@ class Relation {
   std::uint64_t hash_tuple_key(const ColumnIndex& ix, const Value* tuple) const;
   bool same_key(const ColumnIndex& ix, const Value* a, const Value* b) const;
   void grow_set();
+  void reserve_room();
   void add_to_index(ColumnIndex& ix, TupleId id) const;
   void grow_index(ColumnIndex& ix) const;
   void pack_index(ColumnIndex& ix) const;
   Value* append(const Value* values);
+  Value* slot_of(TupleId id) {
+    return chunks_[id >> kChunkBits].get() + static_cast<std::size_t>(id & kChunkMask) * width_;
+  }
 
   std::string name_;
   std::uint32_t arity_;
   std::uint32_t width_;  // max(arity, 1)
   TupleId size_ = 0;     // ids handed out
   TupleId live_ = 0;     // of those, not removed
+  // Between open_concurrent() and close_concurrent(): the first id not yet given to a block, and
+  // the number of tuples the set has room for.
+  TupleId claimed_ = 0;
+  TupleId room_end_ = 0;
   std::vector<std::unique_ptr<Value[]>> chunks_;
   std::vector<std::uint32_t> death_;  // per id: its position in removed_, or kLive; empty: none removed
   std::vector<TupleId> removed_;

@@ -1159,23 +1159,35 @@ std::string parallel_program(unsigned seed) {
 TEST(EngineTest, TwoThreadsDeriveWhatOneDoesAndRetractionsStayRight) {
   for (unsigned seed : {1u, 2u}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
-    Engine one, two;
+    Engine one, two, three;
     two.set_jobs(2);
+    // Without heights the threads insert into the head relation themselves, in pieces of the
+    // delta, stopping together when the set must grow; three threads on two cores too.
+    three.set_jobs(3);
+    three.set_heights(false);
     load(one, parallel_program(seed));
     load(two, parallel_program(seed));
+    load(three, parallel_program(seed));
+    EXPECT_GT(three.stats().split_runs, 0u);
+    for (const char* r : {"tc", "sg", "far", "lonely", "named"}) EXPECT_EQ(rows(three, r), rows(one, r)) << r;
+
     ASSERT_GT(rows(one, "tc").size(), 20000u);
     EXPECT_EQ(one.stats().split_runs, 0u);
     EXPECT_GT(two.stats().split_runs, 0u);  // rounds with deltas past the split threshold
     for (const char* r : {"tc", "sg", "far", "lonely", "named"}) EXPECT_EQ(rows(two, r), rows(one, r)) << r;
     // Heights from the split rounds serve retractions as well as the one-thread ones.
     auto edges = rows(one, "edge");
+    // Updates after an evaluation without heights: they are recorded from then on.
     for (std::size_t i = 0; i < edges.size(); i += 97) {
       ASSERT_TRUE(one.retract_fact(edges[i]));
       ASSERT_TRUE(two.retract_fact(edges[i]));
+      ASSERT_TRUE(three.retract_fact(edges[i]));
     }
     ASSERT_TRUE(one.evaluate());
     ASSERT_TRUE(two.evaluate());
     for (const char* r : {"tc", "sg", "far", "lonely", "named"}) EXPECT_EQ(rows(two, r), rows(one, r)) << r;
+    ASSERT_TRUE(three.evaluate());
+    for (const char* r : {"tc", "sg", "far", "lonely", "named"}) EXPECT_EQ(rows(three, r), rows(one, r)) << r;
     auto why = two.explain(rows(two, "tc").back());
     ASSERT_TRUE(why);
   }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <random>
 #include <set>
+#include <thread>
 #include <vector>
 
 #include "reasoner/relation.h"
@@ -532,6 +533,85 @@ TEST(RelationTest, IndexWalksAgreeWithAModelAcrossPackedAndLinkedParts) {
     ids.swap(renumbered);
   }
   check("compacted");
+}
+
+// Threads insert overlapping sets of tuples at once, in two phases with a growth of the set
+// between them (as a split round does when its room runs out), while a built index waits for
+// the close. Afterwards the ids are dense, each tuple is found under its id, and the index lists
+// every tuple.
+TEST(RelationTest, ConcurrentInsertionFromThreadsLeavesDenseIdsAndFindsEveryTuple) {
+  Relation r("r", 2);
+  const std::uint32_t ix = r.index_for({0});
+  std::set<std::vector<Value>> model;
+  for (Value i = 0; i < 500; ++i) {
+    Value t[2] = {i % 37, i};
+    r.insert(t);
+    model.insert({t[0], t[1]});
+  }
+  ASSERT_NE(r.lookup(ix, std::vector<Value>{3}.data()), kNoTuple);  // built
+  const TupleId before = r.id_end();
+  constexpr unsigned kThreads = 4;
+  std::vector<std::vector<std::vector<Value>>> work(kThreads);
+  std::mt19937 rng(5);
+  for (unsigned k = 0; k < kThreads; ++k)
+    for (int i = 0; i < 3000; ++i) {
+      // Values shared between the threads (and with the tuples stored before) give duplicates.
+      std::vector<Value> t = {static_cast<Value>(rng() % 37), static_cast<Value>(rng() % 4000)};
+      work[k].push_back(t);
+      model.insert(t);
+    }
+  std::vector<Relation::IdBlock> blocks(kThreads);
+  std::vector<std::size_t> added(kThreads, 0);
+  // Each thread stops at the first tuple that finds no room; the rest wait for the growth.
+  std::vector<std::size_t> done(kThreads, 0);
+  auto phase = [&](unsigned k) {
+    for (; done[k] < work[k].size(); ++done[k]) {
+      const Value* t = work[k][done[k]].data();
+      Relation::Added a = r.insert_concurrent(t, r.hash(t), blocks[k]);
+      if (a == Relation::Added::Full) return;
+      added[k] += a == Relation::Added::New;
+    }
+  };
+  r.open_concurrent(0);
+  int growths = 0;
+  while (true) {
+    std::vector<std::thread> threads;
+    for (unsigned k = 0; k < kThreads; ++k) threads.emplace_back(phase, k);
+    for (auto& t : threads) t.join();
+    bool left = false;
+    for (unsigned k = 0; k < kThreads; ++k) left |= done[k] < work[k].size();
+    if (!left) break;
+    r.grow_concurrent();
+    ++growths;
+  }
+  EXPECT_GT(growths, 0);
+  std::vector<std::pair<TupleId, TupleId>> moved;
+  r.close_concurrent(blocks, &moved);
+  std::size_t total = 0;
+  for (std::size_t a : added) total += a;
+  EXPECT_EQ(r.id_end(), before + total);
+  EXPECT_EQ(r.size(), model.size());
+  std::set<std::vector<Value>> stored;
+  for (TupleId id = 0; id < r.id_end(); ++id) {
+    auto t = tuple_of(r, id);
+    EXPECT_TRUE(stored.insert(t).second) << "tuple stored twice";
+    EXPECT_EQ(r.find(t.data()), id);
+  }
+  EXPECT_EQ(stored, model);
+  for (auto [from, to] : moved) {
+    EXPECT_GE(from, r.id_end());
+    EXPECT_LT(to, r.id_end());
+  }
+  for (Value key = 0; key < 37; ++key) {
+    std::size_t expected = 0;
+    for (const auto& t : model) expected += t[0] == key;
+    EXPECT_EQ(chain(r, ix, {key}).size(), expected) << key;
+  }
+  // An ordinary insertion afterwards continues from the dense end.
+  Value fresh[2] = {99, 99};
+  TupleId id;
+  ASSERT_TRUE(r.insert(fresh, &id));
+  EXPECT_EQ(id, before + total);
 }
 
 }  // namespace
