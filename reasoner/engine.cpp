@@ -282,7 +282,7 @@ class RoomKeeper {
 /// either inserts into the head at once, beside the other parts (Relation::insert_concurrent), or
 /// keeps each solution's head tuple that the head relation does not hold yet, once, with the
 /// height of its first derivation, for the caller to insert afterwards (when the head has an
-/// insert filter, with heights on, or when the concurrent room runs out).
+/// insert filter, or with heights on).
 /// Each sink has cache lines of its own: the counters it writes per solution, on a line shared
 /// with the next sink, made a split run of sg rand-1k-5k take 0.74 s instead of 0.51 s.
 class alignas(64) PartSink : public BatchSink {
@@ -489,8 +489,9 @@ struct Engine::Impl {
   bool evaluate_quietly();
   /// A delta at least this large is split between the threads (set_jobs).
   static constexpr TupleId kParallelDelta = 4096;
-  /// Runs a plan whose delta is split into `jobs` parts, each on a thread with an executor of its
-  /// own; the tuples found are inserted afterwards, part by part. Returns how many were new.
+  /// Runs a plan whose delta is split between `jobs` threads, each with an executor of its own;
+  /// they insert the tuples they find themselves (concurrent_insertion) or leave them to be
+  /// inserted afterwards, part by part. Returns how many were new.
   std::size_t run_in_parts(const Plan& p, const std::vector<Range>& ranges, const std::vector<char>& same_stratum,
                            std::size_t& emitted);
   /// Whether a split run's threads insert into the head themselves (Relation::insert_concurrent).

@@ -71,7 +71,7 @@ SPREAD_NOTE_REPEAT = 3          # below this many runs the spread says little
 # (key in the results, label in the output), in the order the runs of a round go.
 TOOLS = [("restock", "restock"), ("souffle_compiled", "Soufflé compiled"),
          ("souffle_interpreter", "Soufflé interpreter"), ("clingo", "clingo")]
-TOOL_LABEL = dict(TOOLS)
+TOOL_LABEL = dict(TOOLS, restock_jobs="restock (--compare-jobs)")
 
 CLINGO_OK_CODES = {10, 30}      # 10 = satisfiable, 30 = satisfiable + search space exhausted
 
@@ -500,6 +500,9 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=1,
                     help="runs per tool and case, interleaved; median, min, max and spread are reported "
                          f"(spread needs >= {SPREAD_NOTE_REPEAT}, its target >= {SPREAD_MIN_REPEAT}; default 1)")
+    ap.add_argument("--compare-jobs", type=int, default=None, metavar="N",
+                    help="also run restock with -j N, interleaved with the other runs, and report its "
+                         "wall time against restock's own at --jobs (e.g. --compare-jobs 2)")
     ap.add_argument("--jobs", type=int, default=1, metavar="N",
                     help="threads: passed as -j N to restock and Soufflé (default 1; clingo runs one)")
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per child run (default 600)")
@@ -519,6 +522,8 @@ def main(argv=None):
             raise SetupError("--timeout must be positive")
         if args.jobs < 1:
             raise SetupError("--jobs must be at least 1")
+        if args.compare_jobs is not None and (args.compare_jobs < 1 or args.compare_jobs == args.jobs):
+            raise SetupError(f"--compare-jobs must be at least 1 and differ from --jobs ({args.jobs})")
         cases = parse_cases(args.cases, args.large)
         shared = Path(args.shared).resolve()
         gen = shared / "gen_graphs.py"
@@ -575,6 +580,9 @@ def main(argv=None):
         res = {"program": prog, "instance": inst, "reference_count": REFERENCE_COUNTS.get((prog, inst))}
         benches = [ToolRuns("restock", [restock, "reason"] + jobs + [dl, "-F", str(graph)],
                             prog, PRINTSIZE_RE, {0})]
+        if args.compare_jobs is not None:
+            benches.append(ToolRuns("restock_jobs", [restock, "reason", "-j", str(args.compare_jobs), dl,
+                                                     "-F", str(graph)], prog, PRINTSIZE_RE, {0}))
         res["souffle_compiled"] = res["souffle_interpreter"] = res["clingo"] = None
         if not args.no_souffle:
             if souffle_compiled.get(prog):
@@ -613,6 +621,7 @@ def main(argv=None):
         "souffle_compiled": souffle_compiled,
         "souffle_not_available": souffle_missing,
         "jobs": args.jobs,
+        "compare_jobs": args.compare_jobs,
         "shared": str(shared),
         "work": str(work),
         "repeat": args.repeat,
@@ -624,7 +633,11 @@ def main(argv=None):
     if eqrel:
         meta["eqrel"] = eqrel
 
+    jobs_table = render_jobs(results, meta)
     print(render_text(results, meta))
+    if jobs_table:
+        print()
+        print(jobs_table)
     if eqrel:
         print(render_eqrel(eqrel))
     print()
@@ -632,6 +645,9 @@ def main(argv=None):
     if args.markdown:
         print()
         print(render_markdown(results, meta))
+        if jobs_table:
+            print()
+            print(render_jobs(results, meta, markdown=True))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"meta": meta, "results": results, "targets": targets}, f, indent=2)
@@ -846,6 +862,31 @@ def plain_table(columns, rows, left):
         if n == 0:
             lines.append("  ".join("-" * w for w in widths))
     return lines
+
+
+def render_jobs(results, meta, markdown=False):
+    """With --compare-jobs: restock at --jobs against restock at --compare-jobs, wall and CPU."""
+    n = meta.get("compare_jobs")
+    if n is None:
+        return ""
+    j = meta["jobs"]
+    cols = ["program", "instance", f"-j {j} wall s", f"-j {n} wall s", f"-j {n} wall spread",
+            f"-j {n} CPU s", f"-j {n} peak MB", f"-j {j} wall / -j {n} wall", "agree"]
+    rows = []
+    for r in results:
+        a, b = r["restock"], r.get("restock_jobs")
+        if not usable(a) or not usable(b):
+            rows.append([r["program"], r["instance"]] + ["-"] * 6 + ["-"])
+            continue
+        spread = b["wall_max"] / b["wall_min"] if b["wall_min"] else None
+        rows.append([r["program"], r["instance"], fmt(a["wall"], ".2f"), fmt(b["wall"], ".2f"),
+                     fmt(spread, ".2f"), fmt(b["cpu"], ".2f"), fmt(b["peak_mb"], ".0f"),
+                     ratio(a["wall"] / b["wall"] if b["wall"] else None),
+                     "yes" if a["count"] == b["count"] else "NO"])
+    title = f"restock -j {j} against -j {n} (median wall time of the interleaved runs)"
+    if markdown:
+        return "\n".join([title + ".", ""] + markdown_table(cols, rows, 2, centre=("agree",)))
+    return "\n".join([title] + plain_table(cols, rows, 2))
 
 
 def render_text(results, meta):
