@@ -493,9 +493,11 @@ struct Engine::Impl {
   /// they insert the tuples they find themselves (concurrent_insertion) or leave them to be
   /// inserted afterwards, part by part. Returns how many were new.
   std::size_t run_in_parts(const Plan& p, const std::vector<Range>& ranges, const std::vector<char>& same_stratum,
-                           std::size_t& emitted);
+                           bool concurrent, std::size_t& emitted);
   /// Whether a split run's threads insert into the head themselves (Relation::insert_concurrent).
   bool concurrent_insertion(const RelationState& head) const { return !heights && !head.data->insert_filter(); }
+  /// A head relation at least this large is beyond the caches (see run_semi_naive).
+  std::size_t out_of_cache_bytes = std::size_t{64} << 20;
   /// Per plan, whether its last run derived at least kKnownRatio solutions per new tuple.
   static constexpr std::size_t kKnownRatio = 8;
   static constexpr std::size_t kRatioSample = 1024;  // solutions a run needs to tell
@@ -851,7 +853,7 @@ void Engine::Impl::run_constant_rules(StratumState& st) {
 }
 
 std::size_t Engine::Impl::run_in_parts(const Plan& p, const std::vector<Range>& ranges,
-                                       const std::vector<char>& same_stratum, std::size_t& emitted) {
+                                       const std::vector<char>& same_stratum, bool concurrent, std::size_t& emitted) {
   // Indexes are built on their first lookup: build them now, before the threads read them.
   for (const Step& s : p.steps)
     if (s.kind == Step::Kind::Lookup ||
@@ -861,9 +863,6 @@ std::size_t Engine::Impl::run_in_parts(const Plan& p, const std::vector<Range>& 
   ++stats.split_runs;
   RelationState& head = rels[p.head_relation];
   const Range delta = ranges[static_cast<std::size_t>(p.delta_atom)];
-  // Ids are given out in no fixed order when the threads insert: only without heights, which
-  // explanations and updates read by id.
-  const bool concurrent = concurrent_insertion(head);
   std::vector<std::vector<Range>> part_ranges(jobs, ranges);
   std::vector<PartSink> sinks;
   sinks.reserve(jobs);
@@ -969,17 +968,20 @@ void Engine::Impl::run_semi_naive(StratumState& st) {
         if (empty) continue;
         double t0 = profile ? Profile::now() : 0;
         std::size_t inserted;
-        // Splitting pays when the threads insert what they find themselves, or else when most
-        // solutions are tuples already stored: the threads' lookups then replace most of one
-        // thread's insertions. The plan's last run large enough to tell says whether so; until
-        // one has, the plan runs on one thread.
+        // Splitting pays when most solutions are tuples already stored: the threads' lookups then
+        // replace most of one thread's insertions. The plan's last run large enough to tell says
+        // whether so; until one has, the plan runs on one thread. When the threads insert what
+        // they find themselves, it also pays on a head relation too large for the caches: on one
+        // that fits, what one thread wrote the other reads from the first one's cache, and two
+        // threads took up to twice one thread's time (sg btree-10, 22 MB).
         auto known = mostly_known.find(&p);
-        const bool split =
-            jobs > 1 && delta.hi - delta.lo >= kParallelDelta && parallel_safe(p) &&
-            (concurrent_insertion(rels[p.head_relation]) || (known != mostly_known.end() && known->second));
+        const RelationState& head = rels[p.head_relation];
+        const bool concurrent = concurrent_insertion(head) && head.data->memory_bytes() >= out_of_cache_bytes;
+        const bool split = jobs > 1 && delta.hi - delta.lo >= kParallelDelta && parallel_safe(p) &&
+                           (concurrent || (known != mostly_known.end() && known->second));
         std::size_t emitted;
         if (split) {
-          inserted = run_in_parts(p, ranges, rv.same_stratum, emitted);
+          inserted = run_in_parts(p, ranges, rv.same_stratum, concurrent, emitted);
         } else {
           InsertSink sink(rels[p.head_relation], p, rv.same_stratum, rels, heights);
           executor->run(p, ranges, sink);
@@ -1729,6 +1731,7 @@ void Engine::set_output_dir(const std::string& dir) { impl_->output_dir = dir; }
 // Heights are always recorded (incremental updates need them too): nothing to evaluate again.
 void Engine::set_heights(bool on) { impl_->heights = on; }
 void Engine::set_jobs(unsigned jobs) { impl_->jobs = std::max(1u, jobs); }
+void Engine::set_concurrent_insertion_bytes(std::size_t bytes) { impl_->out_of_cache_bytes = bytes; }
 
 bool Engine::Impl::need_heights() {
   if (heights) return true;

@@ -73,6 +73,10 @@ class Engine {
   /// between them, for rules that only read tuples and compute numbers; the tuples found are
   /// stored by one thread, in the same order for the same count of threads.
   void set_jobs(unsigned jobs);
+  /// With several jobs, a split round's threads insert what they derive themselves once the
+  /// relation they derive holds at least this many bytes (default 64 MiB: below, the caches make
+  /// one thread's insertions cheaper; tests set it lower).
+  void set_concurrent_insertion_bytes(std::size_t bytes);
   /// Whether to warn (unused relations, variables used once). On by default.
   void set_warnings(bool on);
   /// Records, per rule and per stratum, time, plan runs or rounds and tuples derived (profile.h).

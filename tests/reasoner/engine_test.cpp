@@ -1165,6 +1165,7 @@ TEST(EngineTest, TwoThreadsDeriveWhatOneDoesAndRetractionsStayRight) {
     // delta, stopping together when the set must grow; three threads on two cores too.
     three.set_jobs(3);
     three.set_heights(false);
+    three.set_concurrent_insertion_bytes(0);
     load(one, parallel_program(seed));
     load(two, parallel_program(seed));
     load(three, parallel_program(seed));
