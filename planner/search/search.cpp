@@ -221,7 +221,11 @@ class Searcher {
   double longest_gap(const Node& m, std::uint32_t from) const;
   bool better_step(const Node& a, const Node& b) const;
   std::optional<Node> hill_climb();
-  std::optional<Node> best_first(double weight, double bound, bool greedy);
+  std::optional<Node> best_first(double weight, double bound);
+  std::optional<Node> lazy_greedy();
+  /// The starts among `help` (relaxed-plan snaps), as orbit keys of interchangeable objects.
+  std::unordered_set<std::uint64_t> helpful_keys(const std::vector<std::uint32_t>& help, const Node& node) const;
+  bool is_helpful(const std::unordered_set<std::uint64_t>& keys, const Node& node, SnapRef s) const;
 
   const GroundTask& task_;
   SearchOptions options_;
@@ -680,16 +684,10 @@ std::optional<Node> Searcher::hill_climb() {
       // always count: the relaxed plan may not need them yet, the real plan will.
       // A start counts as helpful when a helpful one is the same up to interchangeable objects
       // (the one kept of symmetric starts may not be the one the relaxed plan named).
-      std::unordered_set<std::uint64_t> helpful_keys;
-      for (auto id : help)
-        if (id % 2 == 0 && id / 2 < task_.actions.size())
-          helpful_keys.insert(symmetry_.orbit_key(id / 2, node->touched));
-      snaps.erase(std::remove_if(snaps.begin(), snaps.end(),
-                                 [&](const SnapRef& s) {
-                                   if (s.kind == StepRecord::Kind::End || s.kind == StepRecord::Kind::Til) return false;
-                                   return !helpful_keys.count(symmetry_.orbit_key(s.id, node->touched));
-                                 }),
-                  snaps.end());
+      const auto keys = helpful_keys(help, *node);
+      snaps.erase(
+          std::remove_if(snaps.begin(), snaps.end(), [&](const SnapRef& s) { return !is_helpful(keys, *node, s); }),
+          snaps.end());
       for (const auto& s : snaps) {
         if (out_of_time()) return std::nullopt;
         auto child = apply(*node, s);
@@ -723,7 +721,99 @@ std::optional<Node> Searcher::hill_climb() {
   }
 }
 
-std::optional<Node> Searcher::best_first(double weight, double bound, bool greedy) {
+std::unordered_set<std::uint64_t> Searcher::helpful_keys(const std::vector<std::uint32_t>& help,
+                                                         const Node& node) const {
+  std::unordered_set<std::uint64_t> keys;
+  for (auto id : help)
+    if (id % 2 == 0 && id / 2 < task_.actions.size()) keys.insert(symmetry_.orbit_key(id / 2, node.touched));
+  return keys;
+}
+
+bool Searcher::is_helpful(const std::unordered_set<std::uint64_t>& keys, const Node& node, SnapRef s) const {
+  if (s.kind == StepRecord::Kind::End || s.kind == StepRecord::Kind::Til) return true;
+  return keys.count(symmetry_.orbit_key(s.id, node.touched)) > 0;
+}
+
+// Greedy best-first search as LAMA's first iteration does it: a child is evaluated only when it
+// is taken from an open list, with its parent's value until then, so a node with hundreds of
+// applicable snaps costs one evaluation instead of hundreds. Two open lists, one of every
+// successor and one of those reached by helpful snaps, are taken from in turn; each new best
+// value gives the helpful list the next 1,000 turns.
+std::optional<Node> Searcher::lazy_greedy() {
+  struct Entry {
+    int h;  // the parent's
+    std::size_t order;
+    std::size_t parent;
+    SnapRef snap;
+  };
+  auto cmp = [](const Entry& a, const Entry& b) {
+    if (a.h != b.h) return a.h > b.h;
+    return a.order > b.order;
+  };
+  using Queue = std::priority_queue<Entry, std::vector<Entry>, decltype(cmp)>;
+  Queue all(cmp), helpful(cmp);
+  Store<std::vector<std::unique_ptr<Node>>> node_store(options_.free_memory);
+  Store<std::unordered_map<std::uint64_t, std::vector<std::size_t>>> best_at_store(options_.free_memory);
+  auto& nodes = *node_store;
+  auto& best_at = *best_at_store;  // hash -> nodes
+  std::size_t order = 0;
+  auto expand = [&](std::size_t index, const std::vector<std::uint32_t>& help) {
+    const Node& node = *nodes[index];
+    ++stats_.expanded;
+    const auto keys = helpful_keys(help, node);
+    for (const auto& s : applicable(node)) {
+      const Entry e{node.h, order++, index, s};
+      all.push(e);
+      if (is_helpful(keys, node, s)) helpful.push(e);
+    }
+  };
+  Node init = initial();
+  std::vector<std::uint32_t> help;
+  if (evaluate(init, &help) == RelaxedPlanHeuristic::kDeadEnd) return std::nullopt;
+  if (is_goal(init)) return init;
+  int best_h = init.h;
+  nodes.push_back(std::make_unique<Node>(std::move(init)));
+  best_at[nodes[0]->hash].push_back(0);
+  expand(0, help);
+  int boost = 0;
+  bool helpful_turn = true;
+  while (!all.empty() || !helpful.empty()) {
+    if (out_of_time()) return std::nullopt;
+    Queue* q;
+    if (boost > 0 && !helpful.empty()) {
+      q = &helpful;
+      --boost;
+    } else {
+      q = helpful_turn ? &helpful : &all;
+      helpful_turn = !helpful_turn;
+      if (q->empty()) q = q == &all ? &helpful : &all;
+    }
+    const Entry e = q->top();
+    q->pop();
+    auto child = apply(*nodes[e.parent], e.snap);
+    if (!child) continue;
+    // Duplicate: keep a node only when it reaches the state earlier than before.
+    auto& bucket = best_at[child->hash];
+    bool dominated = false;
+    for (std::size_t idx : bucket)
+      if (same_state(*nodes[idx], *child) && nodes[idx]->makespan <= child->makespan + 1e-9) dominated = true;
+    if (dominated) continue;
+    help.clear();
+    if (evaluate(*child, &help) == RelaxedPlanHeuristic::kDeadEnd) continue;
+    if (is_goal(*child)) return child;
+    progress("best-first", child->h);
+    if (child->h < best_h) {
+      best_h = child->h;
+      boost += 1000;
+    }
+    nodes.push_back(std::make_unique<Node>(std::move(*child)));
+    bucket.push_back(nodes.size() - 1);
+    expand(nodes.size() - 1, help);
+  }
+  return std::nullopt;
+}
+
+std::optional<Node> Searcher::best_first(double weight, double bound) {
   struct Entry {
     double f;
     int h;
@@ -741,10 +831,7 @@ std::optional<Node> Searcher::best_first(double weight, double bound, bool greed
   auto& nodes = *node_store;
   auto& best_at = *best_at_store;  // hash -> nodes
   std::size_t order = 0;
-  auto priority = [&](const Node& n) {
-    if (greedy) return static_cast<double>(n.h);
-    return n.makespan + weight * n.h * mean_snap_duration_;
-  };
+  auto priority = [&](const Node& n) { return n.makespan + weight * n.h * mean_snap_duration_; };
   Node init = initial();
   if (evaluate(init, nullptr) == RelaxedPlanHeuristic::kDeadEnd) return std::nullopt;
   nodes.push_back(std::make_unique<Node>(std::move(init)));
@@ -758,7 +845,7 @@ std::optional<Node> Searcher::best_first(double weight, double bound, bool greed
     if (node.makespan >= bound - options_.epsilon / 2) continue;
     if (is_goal(node)) return node;
     ++stats_.expanded;
-    progress(greedy ? "best-first" : "improving", node.h);
+    progress("improving", node.h);
     for (const auto& s : applicable(node)) {
       if (out_of_time()) return std::nullopt;  // one expansion may evaluate many children
       auto child = apply(node, s);
@@ -782,7 +869,7 @@ std::optional<Node> Searcher::best_first(double weight, double bound, bool greed
 std::optional<Node> Searcher::first_plan() {
   // The first plan: with agents (locks), hill-climbing on the temporal relaxation first, which
   // spreads work over them; then (or without agents) on FF's layered graph, which measured better
-  // on the IPC domains; greedy best-first search on it if hill-climbing fails.
+  // on the IPC domains; lazy greedy best-first search on it if hill-climbing fails.
   std::optional<Node> found;
   if (heuristic_.has_locks()) {
     // A tenth of the time at most: where it does not lead to a plan quickly, the layered graph may.
@@ -794,7 +881,7 @@ std::optional<Node> Searcher::first_plan() {
   }
   heuristic_.set_temporal(false);
   if (!found && !timed_out_) found = hill_climb();
-  if (!found && !timed_out_) found = best_first(1.0, std::numeric_limits<double>::infinity(), true);
+  if (!found && !timed_out_) found = lazy_greedy();
   return found;
 }
 
@@ -811,7 +898,7 @@ std::optional<Node> Searcher::improve(double makespan, double patience) {
     while (!timed_out_ && makespan > closed_at_ + options_.epsilon / 2) {
       patience_over_ = false;
       patience_deadline_ = elapsed() + patience;
-      auto better = best_first(w, makespan, false);
+      auto better = best_first(w, makespan);
       if (!better) break;
       best = std::move(better);
       makespan = best_makespan_ = best->makespan;
