@@ -3,9 +3,11 @@
 // asked for.
 #include <dlfcn.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
+#include <new>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -64,5 +66,14 @@ int main(int argc, char** argv) {
     runners.push_back([cmd, argc, argv]() -> int { return cmd->parsed() ? run_robot_module(argc, argv) : -1; });
   }
   runners.push_back(add_repl_command(app));
-  return parse_and_run(app, runners, argc, argv);
+  try {
+    return parse_and_run(app, runners, argc, argv);
+  } catch (const std::bad_alloc&) {
+    // The work's memory is freed on the way here: enough is left to say so.
+    std::fputs(
+        "restock: out of memory: the process could not allocate more (a smaller problem, a lower "
+        "--time-limit or more memory may do)\n",
+        stderr);
+    return 1;
+  }
 }

@@ -740,10 +740,11 @@ bool Searcher::is_helpful(const std::unordered_set<std::uint64_t>& keys, const N
 // successor and one of those reached by helpful snaps, are taken from in turn; each new best
 // value gives the helpful list the next 1,000 turns.
 std::optional<Node> Searcher::lazy_greedy() {
+  // 20 bytes: a node of a domain like depots has hundreds of successors, each an entry.
   struct Entry {
     int h;  // the parent's
-    std::size_t order;
-    std::size_t parent;
+    std::uint32_t order;
+    std::uint32_t parent;
     SnapRef snap;
   };
   auto cmp = [](const Entry& a, const Entry& b) {
@@ -756,13 +757,13 @@ std::optional<Node> Searcher::lazy_greedy() {
   Store<std::unordered_map<std::uint64_t, std::vector<std::size_t>>> best_at_store(options_.free_memory);
   auto& nodes = *node_store;
   auto& best_at = *best_at_store;  // hash -> nodes
-  std::size_t order = 0;
+  std::uint32_t order = 0;
   auto expand = [&](std::size_t index, const std::vector<std::uint32_t>& help) {
     const Node& node = *nodes[index];
     ++stats_.expanded;
     const auto keys = helpful_keys(help, node);
     for (const auto& s : applicable(node)) {
-      const Entry e{node.h, order++, index, s};
+      const Entry e{node.h, order++, static_cast<std::uint32_t>(index), s};
       all.push(e);
       if (is_helpful(keys, node, s)) helpful.push(e);
     }
