@@ -740,12 +740,15 @@ bool Searcher::is_helpful(const std::unordered_set<std::uint64_t>& keys, const N
 // successor and one of those reached by helpful snaps, are taken from in turn; each new best
 // value gives the helpful list the next 1,000 turns.
 std::optional<Node> Searcher::lazy_greedy() {
-  // 20 bytes: a node of a domain like depots has hundreds of successors, each an entry.
+  // An entry stands for the successors of one node not yet taken from its list, in order: next
+  // is the first of them. (An entry per successor took 2 GB within 20 s on depots, with hundreds
+  // of applicable snaps per state.) Equal values are taken oldest node first, and a node's
+  // successors one after another, as if each had an entry of its own.
   struct Entry {
     int h;  // the parent's
     std::uint32_t order;
     std::uint32_t parent;
-    SnapRef snap;
+    std::uint32_t next;
   };
   auto cmp = [](const Entry& a, const Entry& b) {
     if (a.h != b.h) return a.h > b.h;
@@ -757,15 +760,32 @@ std::optional<Node> Searcher::lazy_greedy() {
   Store<std::unordered_map<std::uint64_t, std::vector<std::size_t>>> best_at_store(options_.free_memory);
   auto& nodes = *node_store;
   auto& best_at = *best_at_store;  // hash -> nodes
+  // Per node with helpful successors left, its helpful snaps; the applicable snaps of the nodes
+  // taken from `all` most recently (computed again when they are needed after that).
+  std::unordered_map<std::uint32_t, std::vector<SnapRef>> helpful_snaps;
+  std::deque<std::pair<std::uint32_t, std::vector<SnapRef>>> recent;
+  auto successors = [&](std::uint32_t index) -> const std::vector<SnapRef>& {
+    for (const auto& [node, snaps] : recent)
+      if (node == index) return snaps;
+    if (recent.size() == 4) recent.pop_back();
+    recent.emplace_front(index, applicable(*nodes[index]));
+    return recent.front().second;
+  };
   std::uint32_t order = 0;
-  auto expand = [&](std::size_t index, const std::vector<std::uint32_t>& help) {
+  auto expand = [&](std::uint32_t index, const std::vector<std::uint32_t>& help) {
     const Node& node = *nodes[index];
     ++stats_.expanded;
     const auto keys = helpful_keys(help, node);
-    for (const auto& s : applicable(node)) {
-      const Entry e{node.h, order++, static_cast<std::uint32_t>(index), s};
-      all.push(e);
-      if (is_helpful(keys, node, s)) helpful.push(e);
+    const std::vector<SnapRef>& snaps = successors(index);
+    if (snaps.empty()) return;
+    std::vector<SnapRef> preferred;
+    for (const auto& s : snaps)
+      if (is_helpful(keys, node, s)) preferred.push_back(s);
+    const Entry e{node.h, order++, index, 0};
+    all.push(e);
+    if (!preferred.empty()) {
+      helpful_snaps[index] = std::move(preferred);
+      helpful.push(e);
     }
   };
   Node init = initial();
@@ -791,7 +811,20 @@ std::optional<Node> Searcher::lazy_greedy() {
     }
     const Entry e = q->top();
     q->pop();
-    auto child = apply(*nodes[e.parent], e.snap);
+    SnapRef snap;
+    if (q == &helpful) {
+      auto it = helpful_snaps.find(e.parent);
+      snap = it->second[e.next];
+      if (e.next + 1 < it->second.size())
+        helpful.push({e.h, e.order, e.parent, e.next + 1});
+      else
+        helpful_snaps.erase(it);
+    } else {
+      const std::vector<SnapRef>& snaps = successors(e.parent);
+      snap = snaps[e.next];
+      if (e.next + 1 < snaps.size()) all.push({e.h, e.order, e.parent, e.next + 1});
+    }
+    auto child = apply(*nodes[e.parent], snap);
     if (!child) continue;
     // Duplicate: keep a node only when it reaches the state earlier than before.
     auto& bucket = best_at[child->hash];
@@ -809,7 +842,7 @@ std::optional<Node> Searcher::lazy_greedy() {
     }
     nodes.push_back(std::make_unique<Node>(std::move(*child)));
     bucket.push_back(nodes.size() - 1);
-    expand(nodes.size() - 1, help);
+    expand(static_cast<std::uint32_t>(nodes.size() - 1), help);
   }
   return std::nullopt;
 }
