@@ -233,7 +233,6 @@ class RoomKeeper {
   /// By a thread whose insertion found no room: returns when there is more.
   void need_room() {
     std::unique_lock<std::mutex> lock(mutex_);
-    requested_ = true;
     pending_.store(true, std::memory_order_relaxed);
     arrive(lock);
   }
@@ -241,13 +240,13 @@ class RoomKeeper {
   void poll() {
     if (!pending_.load(std::memory_order_relaxed)) return;
     std::unique_lock<std::mutex> lock(mutex_);
-    if (requested_) arrive(lock);
+    if (pending_.load(std::memory_order_relaxed)) arrive(lock);  // not grown meanwhile
   }
   /// By a thread that has no more work.
   void leave() {
     std::unique_lock<std::mutex> lock(mutex_);
     --active_;
-    if (requested_ && waiting_ == active_) grow();
+    if (pending_.load(std::memory_order_relaxed) && waiting_ == active_) grow();
   }
 
  private:
@@ -262,7 +261,6 @@ class RoomKeeper {
   }
   void grow() {
     head_.grow_concurrent();
-    requested_ = false;
     pending_.store(false, std::memory_order_relaxed);
     waiting_ = 0;
     ++epoch_;
@@ -271,8 +269,7 @@ class RoomKeeper {
   Relation& head_;
   std::mutex mutex_;
   std::condition_variable done_;
-  std::atomic<bool> pending_{false};
-  bool requested_ = false;
+  std::atomic<bool> pending_{false};  // a growth is asked for (written under mutex_)
   unsigned active_;
   unsigned waiting_ = 0;
   std::uint64_t epoch_ = 0;
@@ -311,7 +308,7 @@ class alignas(64) PartSink : public BatchSink {
       const Value* t = tuples + i * width_;
       if (keeper_) {
         Relation::Added a;
-        while ((a = head.insert_concurrent(t, head.hash(t), block)) == Relation::Added::Full) keeper_->need_room();
+        while ((a = head.insert_concurrent(t, block)) == Relation::Added::Full) keeper_->need_room();
         inserted += a == Relation::Added::New;
         continue;
       }
@@ -868,7 +865,7 @@ std::size_t Engine::Impl::run_in_parts(const Plan& p, const std::vector<Range>& 
   sinks.reserve(jobs);
   std::unique_ptr<RoomKeeper> keeper;
   if (concurrent) {
-    head.data->open_concurrent(0);
+    head.data->open_concurrent();
     keeper = std::make_unique<RoomKeeper>(*head.data, jobs);
   }
   for (unsigned k = 0; k < jobs; ++k) sinks.emplace_back(head, p, same_stratum, rels, heights, keeper.get());
@@ -974,11 +971,13 @@ void Engine::Impl::run_semi_naive(StratumState& st) {
         // they find themselves, it also pays on a head relation too large for the caches: on one
         // that fits, what one thread wrote the other reads from the first one's cache, and two
         // threads took up to twice one thread's time (sg btree-10, 22 MB).
-        auto known = mostly_known.find(&p);
-        const RelationState& head = rels[p.head_relation];
-        const bool concurrent = concurrent_insertion(head) && head.data->memory_bytes() >= out_of_cache_bytes;
-        const bool split = jobs > 1 && delta.hi - delta.lo >= kParallelDelta && parallel_safe(p) &&
-                           (concurrent || (known != mostly_known.end() && known->second));
+        bool split = false, concurrent = false;
+        if (jobs > 1 && delta.hi - delta.lo >= kParallelDelta && parallel_safe(p)) {
+          const RelationState& head = rels[p.head_relation];
+          auto known = mostly_known.find(&p);
+          concurrent = concurrent_insertion(head) && head.data->memory_bytes() >= out_of_cache_bytes;
+          split = concurrent || (known != mostly_known.end() && known->second);
+        }
         std::size_t emitted;
         if (split) {
           inserted = run_in_parts(p, ranges, rv.same_stratum, concurrent, emitted);

@@ -70,8 +70,10 @@ class Engine {
   /// the program again, with heights.
   void set_heights(bool on);
   /// Threads for evaluation (1 by default). A semi-naive round whose delta is large is split
-  /// between them, for rules that only read tuples and compute numbers; the tuples found are
-  /// stored by one thread, in the same order for the same count of threads.
+  /// between them, for rules that only read tuples and compute numbers. Into a relation of
+  /// set_concurrent_insertion_bytes() or more without heights, the threads insert what they find
+  /// themselves (ids then in no fixed order); otherwise one thread stores the tuples found, in the
+  /// same order for the same count of threads.
   void set_jobs(unsigned jobs);
   /// With several jobs, a split round's threads insert what they derive themselves once the
   /// relation they derive holds at least this many bytes (default 64 MiB: below, the caches make

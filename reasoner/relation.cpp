@@ -19,6 +19,13 @@ inline std::uint64_t combine(std::uint64_t h, Value v) {
   return (h ^ v) * 0x9E3779B97F4A7C15ULL + 0x632BE59BD9B4E019ULL;
 }
 
+// Puts `id` in the first empty slot from `pos` on (a table being filled, no equal entry in it).
+inline void put_id(std::vector<TupleId>& table, std::size_t pos, TupleId id) {
+  const std::size_t mask = table.size() - 1;
+  while (table[pos & mask] != kNoTuple) ++pos;
+  table[pos & mask] = id;
+}
+
 }  // namespace
 
 Relation::Relation(std::string name, std::uint32_t arity)
@@ -117,11 +124,7 @@ void Relation::grow_set() {
       positions[i] = hash_tuple(tuple(start + i)) & mask;
       __builtin_prefetch(&fresh[positions[i]], 1);
     }
-    for (TupleId i = 0; i < count; ++i) {
-      std::size_t pos = positions[i];
-      while (fresh[pos] != kNoTuple) pos = (pos + 1) & mask;
-      fresh[pos] = start + i;
-    }
+    for (TupleId i = 0; i < count; ++i) put_id(fresh, positions[i], start + i);
   }
   set_.swap(fresh);
 }
@@ -145,7 +148,8 @@ void Relation::prefetch_group(const Value* group, std::size_t count, std::uint64
     __builtin_prefetch(&set_[hashes[i] & mask]);
   }
   for (std::size_t i = 0; i < count; ++i) {
-    TupleId id = set_[hashes[i] & mask];
+    // Relaxed: during a concurrent round other threads may claim slots (find_hashed reads again).
+    TupleId id = __atomic_load_n(&set_[hashes[i] & mask], __ATOMIC_RELAXED);
     if (id != kNoTuple) __builtin_prefetch(tuple(id));
   }
 }
@@ -167,8 +171,8 @@ std::size_t Relation::insert_batch(const Value* tuples, std::size_t n, bool* fre
   return added;
 }
 
-void Relation::open_concurrent(std::size_t room) {
-  reserve_set(std::max<std::size_t>(static_cast<std::size_t>(size_) + room, 1));  // never an empty set
+void Relation::open_concurrent() {
+  reserve_set(std::max<std::size_t>(size_, 1));  // never an empty set
   claimed_ = size_;
   reserve_room();
 }
@@ -178,14 +182,8 @@ void Relation::grow_concurrent() {
   // ids below size_ only, so the new tuples are put in again.
   const TupleId end = std::min(claimed_, room_end_);
   std::vector<TupleId> fresh(set_.size() * 2, kNoTuple);
-  const std::size_t mask = fresh.size() - 1;
-  for (std::size_t i = 0; i < set_.size(); ++i) {
-    const TupleId id = set_[i];
-    if (id == kNoTuple) continue;
-    std::size_t pos = hash_tuple(tuple(id)) & mask;
-    while (fresh[pos] != kNoTuple) pos = (pos + 1) & mask;
-    fresh[pos] = id;
-  }
+  for (TupleId id : set_)
+    if (id != kNoTuple) put_id(fresh, hash_tuple(tuple(id)), id);
   set_.swap(fresh);
   claimed_ = end;
   reserve_room();
@@ -200,10 +198,10 @@ void Relation::reserve_room() {
     death_.resize(chunks_.size() << kChunkBits, kLive);
 }
 
-Relation::Added Relation::insert_concurrent(const Value* values, std::uint64_t hash, IdBlock& block) {
+Relation::Added Relation::insert_concurrent(const Value* values, IdBlock& block) {
   constexpr TupleId kBlock = 256;
   const std::size_t mask = set_.size() - 1;
-  std::size_t pos = hash & mask;
+  std::size_t pos = hash_tuple(values) & mask;
   while (true) {
     TupleId id = __atomic_load_n(&set_[pos], __ATOMIC_ACQUIRE);
     if (id == kNoTuple) {

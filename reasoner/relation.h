@@ -132,26 +132,24 @@ class Relation {
   /// were new.
   std::size_t insert_batch(const Value* tuples, std::size_t n, bool* fresh = nullptr);
   /// Insertion from several threads at once, while they also find(): a semi-naive round split
-  /// between threads inserts what it derives as it goes. open_concurrent(room) makes room for at
-  /// least `room` more tuples; threads then call insert_concurrent(), each with a block of ids of
-  /// its own; close_concurrent() takes every thread's block back, closes the gaps the blocks left
-  /// in the ids and adds the new tuples to the built indexes. New tuples get ids in no fixed
-  /// order. Not with an insert filter; nothing but find() and insert_concurrent() in between.
+  /// between threads inserts what it derives as it goes. open_concurrent() makes room for as
+  /// many tuples as the set holds under its load limit; threads then call insert_concurrent(),
+  /// each with a block of ids of its own; close_concurrent() takes every thread's block back, closes the gaps the
+  /// blocks left in the ids and adds the new tuples to the built indexes. New tuples get ids in no fixed order. Not
+  /// with an insert filter; nothing but find() and insert_concurrent() in between.
   struct IdBlock {
     TupleId next = 0;  // the id the next new tuple takes
     TupleId end = 0;
   };
-  void open_concurrent(std::size_t room);
+  void open_concurrent();
   enum class Added { New, Present, Full };
-  /// Inserts unless present; `hash` is hash(values). Full: the room is used up, nothing happened.
-  Added insert_concurrent(const Value* values, std::uint64_t hash, IdBlock& block);
+  /// Inserts unless present. Full: the room is used up (see grow_concurrent), nothing happened.
+  Added insert_concurrent(const Value* values, IdBlock& block);
   /// More room (the set doubles); only while no thread inserts or finds.
   void grow_concurrent();
   /// Every thread's block. `moved` (if given) receives, for each tuple whose id changed to close
   /// a gap, its (old id, new id).
   void close_concurrent(const std::vector<IdBlock>& blocks, std::vector<std::pair<TupleId, TupleId>>* moved = nullptr);
-  /// The hash of a tuple of this relation's arity, as insert_concurrent() takes it.
-  std::uint64_t hash(const Value* values) const { return hash_tuple(values); }
   /// find() for `n` tuples stored one after another, with their accesses overlapping as in
   /// insert_batch(); `ids[i]` receives tuple i's id or kNoTuple.
   void find_batch(const Value* tuples, std::size_t n, TupleId* ids) const;

@@ -636,6 +636,16 @@ void Searcher::progress(const char* phase, int h) {
   options_.progress(buf);
 }
 
+// Duplicate detection of the best-first searches: whether a node of `bucket` (indexes into
+// `nodes`, of one hash) is in the state of `n` and reached it no later. A node is kept only when
+// it reaches its state earlier than before.
+bool reached_no_later(const std::vector<std::unique_ptr<Node>>& nodes, const std::vector<std::size_t>& bucket,
+                      const Node& n) {
+  for (std::size_t idx : bucket)
+    if (same_state(*nodes[idx], n) && nodes[idx]->makespan <= n.makespan + 1e-9) return true;
+  return false;
+}
+
 struct NodeHash {
   std::size_t operator()(const Node* n) const { return n->hash; }
 };
@@ -826,12 +836,8 @@ std::optional<Node> Searcher::lazy_greedy() {
     }
     auto child = apply(*nodes[e.parent], snap);
     if (!child) continue;
-    // Duplicate: keep a node only when it reaches the state earlier than before.
     auto& bucket = best_at[child->hash];
-    bool dominated = false;
-    for (std::size_t idx : bucket)
-      if (same_state(*nodes[idx], *child) && nodes[idx]->makespan <= child->makespan + 1e-9) dominated = true;
-    if (dominated) continue;
+    if (reached_no_later(nodes, bucket, *child)) continue;
     help.clear();
     if (evaluate(*child, &help) == RelaxedPlanHeuristic::kDeadEnd) continue;
     if (is_goal(*child)) return child;
@@ -885,12 +891,8 @@ std::optional<Node> Searcher::best_first(double weight, double bound) {
       auto child = apply(node, s);
       if (!child) continue;
       if (child->makespan >= bound - options_.epsilon / 2) continue;
-      // Duplicate: keep a node only when it reaches the state earlier than before.
       auto& bucket = best_at[child->hash];
-      bool dominated = false;
-      for (std::size_t idx : bucket)
-        if (same_state(*nodes[idx], *child) && nodes[idx]->makespan <= child->makespan + 1e-9) dominated = true;
-      if (dominated) continue;
+      if (reached_no_later(nodes, bucket, *child)) continue;
       if (evaluate(*child, nullptr) == RelaxedPlanHeuristic::kDeadEnd) continue;
       nodes.push_back(std::make_unique<Node>(std::move(*child)));
       bucket.push_back(nodes.size() - 1);

@@ -567,12 +567,12 @@ TEST(RelationTest, ConcurrentInsertionFromThreadsLeavesDenseIdsAndFindsEveryTupl
   auto phase = [&](unsigned k) {
     for (; done[k] < work[k].size(); ++done[k]) {
       const Value* t = work[k][done[k]].data();
-      Relation::Added a = r.insert_concurrent(t, r.hash(t), blocks[k]);
+      Relation::Added a = r.insert_concurrent(t, blocks[k]);
       if (a == Relation::Added::Full) return;
       added[k] += a == Relation::Added::New;
     }
   };
-  r.open_concurrent(0);
+  r.open_concurrent();
   int growths = 0;
   while (true) {
     std::vector<std::thread> threads;
