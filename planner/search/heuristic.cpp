@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <initializer_list>
 #include <map>
 #include <string>
 
@@ -30,15 +31,150 @@ double shortest_duration(const GroundAction& act, const std::vector<double>* flu
   return lo;
 }
 
+// A numeric condition's comparisons that hold whenever it does: those it is a conjunction of.
+void conjunct_comparisons(const Formula& f, std::vector<const Formula*>& out) {
+  if (f.kind == Formula::Kind::Compare) out.push_back(&f);
+  if (f.kind == Formula::Kind::And)
+    for (const auto& c : f.children) conjunct_comparisons(c, out);
+}
+
+bool uses_duration_or(const NumTerm& t, const std::vector<bool>& changing) {
+  if (t.kind == NumTerm::Kind::Duration) return true;
+  if (t.kind == NumTerm::Kind::Fluent && t.fluent < changing.size() && changing[t.fluent]) return true;
+  for (const auto& o : t.operands)
+    if (uses_duration_or(o, changing)) return true;
+  return false;
+}
+
+// The value of a term that is the same in every state (no fluent an effect changes, no ?duration).
+bool fixed_value(const NumTerm& t, const std::vector<bool>& changing, const std::vector<double>& init, double& v) {
+  if (uses_duration_or(t, changing)) return false;
+  std::vector<bool> no_atoms;
+  v = planner::evaluate(t, StateView{no_atoms, init});
+  return !std::isnan(v);
+}
+
+// Adds scale * t to a linear form over the fluents that change; false when t is not linear in them.
+bool add_linear(const NumTerm& t, double scale, const std::vector<bool>& changing, const std::vector<double>& init,
+                std::map<FluentId, double>& terms, double& constant) {
+  double c = 0;
+  switch (t.kind) {
+    case NumTerm::Kind::Const: constant += scale * t.value; return true;
+    case NumTerm::Kind::Fluent:
+      if (t.fluent < changing.size() && changing[t.fluent]) {
+        terms[t.fluent] += scale;
+        return true;
+      }
+      if (!fixed_value(t, changing, init, c)) return false;  // undefined: the comparison never holds
+      constant += scale * c;
+      return true;
+    case NumTerm::Kind::Duration: return false;
+    case NumTerm::Kind::Neg: return add_linear(t.operands[0], -scale, changing, init, terms, constant);
+    case NumTerm::Kind::Add:
+    case NumTerm::Kind::Sub:
+      return add_linear(t.operands[0], scale, changing, init, terms, constant) &&
+             add_linear(t.operands[1], t.kind == NumTerm::Kind::Sub ? -scale : scale, changing, init, terms, constant);
+    case NumTerm::Kind::Mul:
+      if (fixed_value(t.operands[0], changing, init, c))
+        return add_linear(t.operands[1], scale * c, changing, init, terms, constant);
+      if (fixed_value(t.operands[1], changing, init, c))
+        return add_linear(t.operands[0], scale * c, changing, init, terms, constant);
+      return false;
+    case NumTerm::Kind::Div:
+      if (fixed_value(t.operands[1], changing, init, c) && c != 0)
+        return add_linear(t.operands[0], scale / c, changing, init, terms, constant);
+      return false;
+  }
+  return false;
+}
+
+double times(double a, double b) { return a == 0 || b == 0 ? 0.0 : a * b; }  // 0 * inf = 0 for bounds
+
+// The range of a term's value over all states: fluents that change are unbounded, ?duration is
+// at least 0. NaN bounds: undefined.
+std::pair<double, double> range_of(const NumTerm& t, const std::vector<bool>& changing,
+                                   const std::vector<double>& init) {
+  const double inf = std::numeric_limits<double>::infinity();
+  double c = 0;
+  switch (t.kind) {
+    case NumTerm::Kind::Const: return {t.value, t.value};
+    case NumTerm::Kind::Fluent:
+      if (t.fluent < changing.size() && changing[t.fluent]) return {-inf, inf};
+      if (!fixed_value(t, changing, init, c)) return {std::nan(""), std::nan("")};
+      return {c, c};
+    case NumTerm::Kind::Duration: return {0.0, inf};
+    case NumTerm::Kind::Neg: {
+      auto [lo, hi] = range_of(t.operands[0], changing, init);
+      return {-hi, -lo};
+    }
+    case NumTerm::Kind::Add:
+    case NumTerm::Kind::Sub:
+    case NumTerm::Kind::Mul:
+    case NumTerm::Kind::Div: {
+      auto [a, b] = range_of(t.operands[0], changing, init);
+      auto [x, y] = range_of(t.operands[1], changing, init);
+      if (std::isnan(a) || std::isnan(x)) return {std::nan(""), std::nan("")};
+      if (t.kind == NumTerm::Kind::Add) return {a + x, b + y};
+      if (t.kind == NumTerm::Kind::Sub) return {a - y, b - x};
+      if (t.kind == NumTerm::Kind::Div) {
+        if (x <= 0 && y >= 0) return {-inf, inf};
+        x = 1 / x;
+        y = 1 / y;
+        std::swap(x, y);
+      }
+      double p[] = {times(a, x), times(a, y), times(b, x), times(b, y)};
+      return {*std::min_element(p, p + 4), *std::max_element(p, p + 4)};
+    }
+  }
+  return {std::nan(""), std::nan("")};
+}
+
 }  // namespace
 
 RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilon)
     : task_(task), epsilon_(epsilon), tick_scale_(16.0 / epsilon) {
   atoms_ = task.atom_names.size();
   const std::size_t n = task.actions.size();
-  facts_ = atoms_ + 2 * n;
+  numeric_base_ = atoms_ + 2 * n;
   auto started = [&](std::size_t a) { return static_cast<std::uint32_t>(atoms_ + a); };
   auto ended = [&](std::size_t a) { return static_cast<std::uint32_t>(atoms_ + n + a); };
+  // Numeric conditions over the fluents that effects change (the others are the same in every
+  // state), one fact per distinct linear comparison.
+  std::vector<bool> changing(task.fluent_names.size(), false);
+  for (const auto& act : task.actions)
+    for (const Snap* snap : {&act.start, &act.end})
+      for (const auto& g : snap->effects)
+        for (const auto& e : g.numeric) changing[e.fluent] = true;
+  std::map<std::vector<double>, std::uint32_t> numeric_ids;
+  auto numeric_facts = [&](std::initializer_list<const Formula*> conditions) {
+    std::vector<std::uint32_t> ids;
+    std::vector<const Formula*> comparisons;
+    for (const Formula* f : conditions) conjunct_comparisons(*f, comparisons);
+    for (const Formula* cmp : comparisons) {
+      std::map<FluentId, double> terms;
+      double constant = 0;
+      if (!add_linear(cmp->lhs, 1, changing, task.init_fluents, terms, constant) ||
+          !add_linear(cmp->rhs, -1, changing, task.init_fluents, terms, constant))
+        continue;
+      Linear l;
+      double sign = cmp->op == pddl::CompareOp::Le || cmp->op == pddl::CompareOp::Lt ? -1 : 1;
+      l.op = cmp->op == pddl::CompareOp::Le   ? pddl::CompareOp::Ge
+             : cmp->op == pddl::CompareOp::Lt ? pddl::CompareOp::Gt
+                                              : cmp->op;
+      l.constant = sign * constant;
+      for (auto [f, w] : terms)
+        if (w != 0) l.terms.emplace_back(f, sign * w);
+      // Without fluents that change it is the same in every state: true ones are left out, a
+      // false one stays a fact nothing reaches.
+      if (l.terms.empty() && compare(l.op, l.constant, 0)) continue;
+      std::vector<double> key = {static_cast<double>(l.op), l.constant};
+      for (auto [f, w] : l.terms) key.insert(key.end(), {static_cast<double>(f), w});
+      auto [it, inserted] = numeric_ids.emplace(std::move(key), static_cast<std::uint32_t>(numeric_.size()));
+      if (inserted) numeric_.push_back(std::move(l));
+      ids.push_back(static_cast<std::uint32_t>(numeric_base_ + it->second));
+    }
+    return ids;
+  };
   auto add_units = [&](std::uint32_t snap, const Snap& s, std::vector<std::uint32_t> extra_pre,
                        std::vector<std::uint32_t> extra_add) {
     for (const auto& alt : s.relaxed_condition) {
@@ -67,6 +203,7 @@ RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilo
             if (simple) u.pre.insert(u.pre.end(), cond_atoms.begin(), cond_atoms.end());
           }
           u.add.insert(u.add.end(), eg.add.begin(), eg.add.end());
+          if (!eg.numeric.empty()) u.numeric = &eg.numeric;
         }
         if (g == 0) u.add.insert(u.add.end(), extra_add.begin(), extra_add.end());
         std::sort(u.pre.begin(), u.pre.end());
@@ -79,10 +216,12 @@ RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilo
     const GroundAction& act = task.actions[a];
     auto snap_start = static_cast<std::uint32_t>(2 * a);
     if (act.durative) {
-      add_units(snap_start, act.start, {}, {started(a)});
-      add_units(snap_start + 1, act.end, {started(a)}, {ended(a)});
+      add_units(snap_start, act.start, numeric_facts({&act.start.condition, &act.invariant}), {started(a)});
+      auto end_pre = numeric_facts({&act.end.condition});
+      end_pre.push_back(started(a));
+      add_units(snap_start + 1, act.end, end_pre, {ended(a)});
     } else {
-      add_units(snap_start, act.start, {}, {});
+      add_units(snap_start, act.start, numeric_facts({&act.start.condition}), {});
     }
   }
   // Axioms: a derived atom is reached when its body is (these units cost nothing).
@@ -101,11 +240,34 @@ RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilo
     u.add = {task.tils[t].atom};
     units_.push_back(std::move(u));
   }
+  // Goal alternatives: DNF over positive atoms, each with the goal's numeric conditions.
+  auto goal_numeric = numeric_facts({&task.goal});
+  for (auto alt : relaxed_alternatives(task.goal)) {
+    goal_alternatives_.emplace_back(alt.begin(), alt.end());
+    goal_alternatives_.back().insert(goal_alternatives_.back().end(), goal_numeric.begin(), goal_numeric.end());
+  }
+  facts_ = numeric_base_ + numeric_.size();
   units_needing_.assign(facts_, {});
   for (std::uint32_t u = 0; u < units_.size(); ++u)
     for (auto f : units_[u].pre) units_needing_[f].push_back(u);
-  // Goal alternatives: DNF over positive atoms.
-  for (auto alt : relaxed_alternatives(task.goal)) goal_alternatives_.emplace_back(alt.begin(), alt.end());
+  // Per unit with numeric effects: the range of each effect's value; per condition: the units
+  // that change one of its fluents.
+  conditions_reading_.assign(task.fluent_names.size(), {});
+  for (std::uint32_t c = 0; c < numeric_.size(); ++c)
+    for (auto [f, w] : numeric_[c].terms) conditions_reading_[f].push_back(c);
+  amounts_.assign(units_.size(), {});
+  numeric_units_.assign(numeric_.size(), {});
+  for (std::uint32_t u = 0; u < units_.size(); ++u) {
+    if (!units_[u].numeric) continue;
+    std::vector<std::uint32_t> touched;
+    for (const auto& e : *units_[u].numeric) {
+      amounts_[u].push_back(range_of(e.value, changing, task.init_fluents));
+      touched.insert(touched.end(), conditions_reading_[e.fluent].begin(), conditions_reading_[e.fluent].end());
+    }
+    std::sort(touched.begin(), touched.end());
+    touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
+    for (auto c : touched) numeric_units_[c].push_back(u);
+  }
   static_duration_.assign(n, 0.0);
   for (std::size_t a = 0; a < n; ++a) {
     double lo = shortest_duration(task.actions[a], nullptr);
@@ -291,8 +453,116 @@ void RelaxedPlanHeuristic::reset(std::size_t next_til) {
   }
 }
 
-void RelaxedPlanHeuristic::explore_layers(const std::vector<bool>& atoms, const std::vector<RunningAction>& open,
-                                          std::size_t next_til) {
+void RelaxedPlanHeuristic::reset_numeric(const std::vector<double>& fluents, std::vector<std::uint32_t>& now_facts) {
+  if (numeric_.empty()) return;
+  const double inf = std::numeric_limits<double>::infinity();
+  box_.resize(fluents.size());
+  for (std::size_t f = 0; f < fluents.size(); ++f)
+    box_[f] = std::isnan(fluents[f]) ? Interval{inf, -inf} : Interval{fluents[f], fluents[f]};
+  for (std::uint32_t c = 0; c < numeric_.size(); ++c)
+    if (relaxed_holds(numeric_[c])) {
+      auto f = static_cast<std::uint32_t>(numeric_base_ + c);
+      time_[f] = 0;
+      now_facts.push_back(f);
+    }
+}
+
+bool RelaxedPlanHeuristic::relaxed_holds(const Linear& c) const {
+  // The largest and least value of the form over the intervals (+inf and -inf never meet: upper
+  // ends are never -inf and lower ends never +inf on a defined fluent).
+  double most = c.constant, least = c.constant;
+  for (auto [f, w] : c.terms) {
+    const Interval& b = box_[f];
+    if (b.lo > b.hi) return false;  // undefined
+    most += w > 0 ? w * b.hi : w * b.lo;
+    least += w > 0 ? w * b.lo : w * b.hi;
+  }
+  constexpr double tol = 1e-9;
+  switch (c.op) {
+    case pddl::CompareOp::Gt: return most > tol;
+    case pddl::CompareOp::Eq: return least <= tol && most >= -tol;
+    default: return most >= -tol;
+  }
+}
+
+void RelaxedPlanHeuristic::apply_numeric(std::uint32_t u, std::vector<std::uint32_t>& reached) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const auto& effects = *units_[u].numeric;
+  for (std::size_t i = 0; i < effects.size(); ++i) {
+    const NumericEffect& e = effects[i];
+    auto [lo, hi] = amounts_[u][i];
+    if (std::isnan(lo) || e.fluent >= box_.size()) continue;
+    Interval& b = box_[e.fluent];
+    Interval before = b;
+    bool defined = b.lo <= b.hi;
+    // Applied any number of times: a change that can be positive has no upper end, and so on.
+    switch (e.kind) {
+      case NumericEffect::Kind::Assign:
+        b.lo = std::min(b.lo, lo);
+        b.hi = std::max(b.hi, hi);
+        break;
+      case NumericEffect::Kind::Increase:
+      case NumericEffect::Kind::Decrease: {
+        if (!defined) break;
+        bool up = e.kind == NumericEffect::Kind::Increase ? hi > 0 : lo < 0;
+        bool down = e.kind == NumericEffect::Kind::Increase ? lo < 0 : hi > 0;
+        if (up) b.hi = inf;
+        if (down) b.lo = -inf;
+        break;
+      }
+      case NumericEffect::Kind::ScaleUp:
+      case NumericEffect::Kind::ScaleDown:
+        if (defined) b = Interval{-inf, inf};
+        break;
+    }
+    if (b.lo == before.lo && b.hi == before.hi) continue;
+    for (auto c : conditions_reading_[e.fluent]) {
+      auto f = static_cast<std::uint32_t>(numeric_base_ + c);
+      if (time_[f] == inf && relaxed_holds(numeric_[c])) reached.push_back(f);
+    }
+  }
+}
+
+std::pair<int, std::uint32_t> RelaxedPlanHeuristic::numeric_achiever(std::uint32_t c, const std::vector<bool>& atoms,
+                                                                     const std::vector<double>& fluents) const {
+  const Linear& l = numeric_[c];
+  const auto fact = static_cast<std::uint32_t>(numeric_base_ + c);
+  double value = l.constant;
+  for (auto [f, w] : l.terms) value += w * fluents[f];
+  // The form must go up (>=, >, or = from below) or down (= from above), by `need`.
+  double direction = l.op == pddl::CompareOp::Eq && value > 0 ? -1 : 1;
+  double need = -direction * value;
+  const double inf = std::numeric_limits<double>::infinity();
+  double best_gain = 0;
+  auto best = static_cast<std::uint32_t>(achiever_[fact]);
+  for (auto u : numeric_units_[c]) {
+    if (!(unit_time_[u] <= time_[fact])) continue;  // not reached by then
+    const Unit& unit = units_[u];
+    StateView view{atoms, fluents, unit.snap < 2 * task_.actions.size() ? duration_[unit.snap / 2] : 0.0};
+    double change = 0;
+    for (const auto& e : *unit.numeric) {
+      double w = 0;
+      for (auto [f, wf] : l.terms)
+        if (f == e.fluent) w = wf;
+      if (w == 0) continue;
+      double old = fluents[e.fluent];
+      double d = numeric_effect(e.kind, old, planner::evaluate(e.value, view)) - old;
+      change += std::isnan(d) ? direction * inf : w * d;  // undefined before: one application
+    }
+    double gain = direction * change;
+    if (gain > best_gain) {
+      best_gain = gain;
+      best = u;
+    }
+  }
+  if (best_gain <= 0 || std::isnan(need) || best_gain == inf) return {1, best};
+  double times = std::ceil(need / best_gain - 1e-9);
+  if (l.op == pddl::CompareOp::Gt && need - times * best_gain >= -1e-9) times += 1;
+  return {static_cast<int>(std::clamp(times, 1.0, 1000.0)), best};
+}
+
+void RelaxedPlanHeuristic::explore_layers(const std::vector<bool>& atoms, const std::vector<double>& fluents,
+                                          const std::vector<RunningAction>& open, std::size_t next_til) {
   // FF's planning graph: a unit is in the layer after its last condition; a fact's time is its layer.
   const double inf = std::numeric_limits<double>::infinity();
   reset(next_til);
@@ -303,7 +573,9 @@ void RelaxedPlanHeuristic::explore_layers(const std::vector<bool>& atoms, const 
   for (std::size_t f = 0; f < atoms_; ++f)
     if (atoms[f]) now_fact(static_cast<std::uint32_t>(f));
   for (const auto& r : open) now_fact(static_cast<std::uint32_t>(atoms_ + r.action));
-  std::vector<std::uint32_t> ready, next_facts;
+  std::vector<std::uint32_t> ready, next_facts, reached;
+  reset_numeric(fluents, reached);
+  for (auto f : reached) now_fact(f);
   for (std::uint32_t u = 0; u < units_.size(); ++u)
     if (missing_[u] == 0) ready.push_back(u);
   for (int level = 0; !ready.empty(); ++level) {
@@ -311,6 +583,15 @@ void RelaxedPlanHeuristic::explore_layers(const std::vector<bool>& atoms, const 
     for (auto u : ready) {
       unit_time_[u] = level;
       for (auto f : units_[u].add)
+        if (time_[f] == inf) {
+          time_[f] = level + 1;
+          achiever_[f] = static_cast<int>(u);
+          next_facts.push_back(f);
+        }
+      if (!units_[u].numeric) continue;
+      reached.clear();
+      apply_numeric(u, reached);
+      for (auto f : reached)
         if (time_[f] == inf) {
           time_[f] = level + 1;
           achiever_[f] = static_cast<int>(u);
@@ -327,7 +608,7 @@ void RelaxedPlanHeuristic::explore_layers(const std::vector<bool>& atoms, const 
 void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::vector<double>& fluents,
                                    const std::vector<RunningAction>& open, std::size_t next_til, double now) {
   if (!temporal_) {
-    explore_layers(atoms, open, next_til);
+    explore_layers(atoms, fluents, open, next_til);
     return;
   }
   const double inf = std::numeric_limits<double>::infinity();
@@ -349,6 +630,8 @@ void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::ve
         achiever_[f] = static_cast<int>(u);
         push(t, f);
       }
+    // Its numeric effects widen the intervals at time t, in the order of time (as an event).
+    if (units_[u].numeric) push(t, static_cast<std::uint32_t>(facts_ + u));
   };
   // Facts of the state (time 0) first: everything they lead to comes at least epsilon later.
   std::vector<std::uint32_t>& now_facts = scratch_;
@@ -370,6 +653,7 @@ void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::ve
     }
   }
   now_facts.resize(kept);
+  reset_numeric(fluents, now_facts);
   // Deadlines: the first deleting timed literal of a fact of the state that nothing adds again
   // (no action, no later timed literal).
   deadline_.assign(facts_, inf);
@@ -387,8 +671,21 @@ void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::ve
   for (auto f : now_facts)
     for (auto u : units_needing_[f])
       if (--missing_[u] == 0) reach(u);
+  std::vector<std::uint32_t> reached;
   while (!queue_.empty()) {
     std::uint32_t f = queue_.pop();
+    if (f >= facts_) {  // a unit's numeric effects
+      auto u = static_cast<std::uint32_t>(f - facts_);
+      reached.clear();
+      apply_numeric(u, reached);
+      for (auto c : reached)
+        if (time_[c] == inf) {
+          time_[c] = unit_time_[u];
+          achiever_[c] = static_cast<int>(u);
+          push(unit_time_[u], c);
+        }
+      continue;
+    }
     if (done_[f]) continue;  // reached again, earlier: already processed
     done_[f] = true;
     for (auto u : units_needing_[f])
@@ -492,13 +789,14 @@ int RelaxedPlanHeuristic::evaluate(const std::vector<bool>& atoms, const std::ve
     return true;
   };
   int count = 0;
-  std::uint32_t f = 0;
-  while (next_fact(f)) {
-    int u = choose_achiever(f);
-    if (used_[u]) continue;
-    used_[u] = true;
+  auto use = [&](std::uint32_t u, int times) {
     const Unit& unit = units_[u];
-    if (unit.snap != kAxiomSnap) ++count;
+    if (unit.snap != kAxiomSnap) count += times;
+    // An end repeated is its action repeated: its start too (once is counted through started(a)).
+    bool end = unit.snap < 2 * task_.actions.size() && unit.snap % 2 == 1;
+    if (end) count += times - 1;
+    if (used_[u]) return;
+    used_[u] = true;
     if (unit.snap < 2 * task_.actions.size() && !loaded_[unit.snap / 2]) {
       loaded_[unit.snap / 2] = true;
       for (auto lock : locks_[unit.snap / 2]) load_[lock] += duration_[unit.snap / 2];
@@ -509,6 +807,16 @@ int RelaxedPlanHeuristic::evaluate(const std::vector<bool>& atoms, const std::ve
       mark(p);
     }
     if (helpful && applicable_now && unit.snap != kAxiomSnap) helpful->push_back(unit.snap);
+  };
+  std::uint32_t f = 0;
+  while (next_fact(f)) {
+    if (f >= numeric_base_) {
+      auto [times, u] = numeric_achiever(static_cast<std::uint32_t>(f - numeric_base_), atoms, fluents);
+      use(u, times);
+      continue;
+    }
+    auto u = static_cast<std::uint32_t>(choose_achiever(f));
+    if (!used_[u]) use(u, 1);
   }
   for (double l : load_) estimate_ = std::max(estimate_, l);
   return count;

@@ -1,7 +1,15 @@
 // The temporal relaxed planning graph heuristic over snap actions (the start and end of each
-// durative action), as CRIKEY and POPF use it: delete effects, negative and numeric conditions are
-// relaxed away; an end snap needs its start and comes its duration later; actions already running
-// end when their remaining duration has passed; timed literals happen at their time.
+// durative action), as CRIKEY and POPF use it: delete effects and negative conditions are relaxed
+// away; an end snap needs its start and comes its duration later; actions already running end
+// when their remaining duration has passed; timed literals happen at their time.
+//
+// Numeric conditions that are linear comparisons (conjuncts of a snap's condition, its invariant
+// or the goal) are facts of the relaxation too. Each fluent has an interval of the values it may
+// take, from its value in the state; an effect reached widens it as if applied any number of
+// times (an increase by a positive amount makes the upper end infinite), and a comparison is
+// reached when some point of the intervals satisfies it. The relaxed plan then repeats an
+// achiever of a comparison as often as the change it makes per application requires (as in
+// Metric-FF). Other numeric conditions count as true.
 //
 // Facts are reached in order of their earliest time (a generalised Dijkstra over the snaps). The
 // relaxed plan takes for each fact the achiever that could happen earliest once the work already
@@ -61,11 +69,32 @@ class RelaxedPlanHeuristic {
     std::uint32_t snap;              // 2*action + (0 start, 1 end); TILs: 2*actions + til; axioms kAxiomSnap
     std::vector<std::uint32_t> pre;  // relaxed facts needed
     std::vector<std::uint32_t> add;  // relaxed facts added
+    const std::vector<NumericEffect>* numeric = nullptr;  // its effect group's numeric effects
+  };
+  // The range of each numeric effect's value (fluents that change taken as unbounded), per unit.
+  std::vector<std::vector<std::pair<double, double>>> amounts_;
+  // A numeric condition as sum(weight * fluent) + constant OP 0, OP one of >=, >, =.
+  struct Linear {
+    std::vector<std::pair<FluentId, double>> terms;
+    double constant = 0;
+    pddl::CompareOp op = pddl::CompareOp::Ge;
+  };
+  struct Interval {
+    double lo, hi;  // lo > hi: undefined
   };
   void explore(const std::vector<bool>& atoms, const std::vector<double>& fluents,
                const std::vector<RunningAction>& open, std::size_t next_til, double now);
   void reset(std::size_t next_til);  // the exploration state, before any fact is reached
-  void explore_layers(const std::vector<bool>& atoms, const std::vector<RunningAction>& open, std::size_t next_til);
+  void explore_layers(const std::vector<bool>& atoms, const std::vector<double>& fluents,
+                      const std::vector<RunningAction>& open, std::size_t next_til);
+  // Numeric conditions: the facts of those the fluents satisfy now (and the intervals reset to them).
+  void reset_numeric(const std::vector<double>& fluents, std::vector<std::uint32_t>& now_facts);
+  // Widens the intervals by a unit's numeric effects; `reached` gets the conditions that then hold.
+  void apply_numeric(std::uint32_t u, std::vector<std::uint32_t>& reached);
+  bool relaxed_holds(const Linear& c) const;
+  // How often the relaxed plan applies a unit to make numeric condition `c` hold, and which unit.
+  std::pair<int, std::uint32_t> numeric_achiever(std::uint32_t c, const std::vector<bool>& atoms,
+                                                 const std::vector<double>& fluents) const;
   double unit_time(std::uint32_t u, const std::vector<double>& fluents);
   int choose_achiever(std::uint32_t f) const;
 
@@ -76,6 +105,12 @@ class RelaxedPlanHeuristic {
   std::vector<Unit> units_;
   std::vector<std::vector<std::uint32_t>> units_needing_;  // fact -> units
   std::vector<std::vector<std::uint32_t>> goal_alternatives_;
+  // Numeric conditions: fact numeric_base_ + i is numeric_[i].
+  std::size_t numeric_base_ = 0;
+  std::vector<Linear> numeric_;
+  std::vector<std::vector<std::uint32_t>> conditions_reading_;  // fluent -> numeric conditions
+  std::vector<std::vector<std::uint32_t>> numeric_units_;       // numeric condition -> units changing its fluents
+  std::vector<Interval> box_;                                   // per fluent, during an exploration
   std::vector<double> static_duration_;            // per action: its shortest duration, NaN when state-dependent
   std::vector<double> duration_;                   // per action: the shortest duration last seen
   std::vector<std::vector<std::uint32_t>> locks_;  // per action

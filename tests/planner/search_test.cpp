@@ -682,6 +682,76 @@ TEST(Search, NumericInvariantIsProtectedFromLaterSteps) {
 // ---------------------------------------------------------------------------------------------
 // Timed initial literals
 
+// A tank filled one unit per pour (at its end) and drained one unit at a time.
+const char* kFill = R"(
+(define (domain fill)
+  (:requirements :strips :durative-actions :numeric-fluents)
+  (:predicates (open))
+  (:functions (level) (spout))
+  (:durative-action pour
+    :parameters ()
+    :duration (= ?duration 2)
+    :condition (and (at start (open)) (at start (>= (spout) 1)))
+    :effect (at end (increase (level) (spout))))
+  (:action drain :parameters () :effect (decrease (level) 1)))
+)";
+
+Problem fill(const std::string& init, const std::string& goal) {
+  return load(kFill, "(define (problem p) (:domain fill) (:init " + init + ") (:goal " + goal + "))");
+}
+
+TEST(Heuristic, ANumericGoalCountsEveryApplicationItNeeds) {
+  // Five pours of one unit each: five starts and five ends.
+  Problem t = fill("(open) (= (level) 0) (= (spout) 1)", "(>= (level) 5)");
+  ASSERT_TRUE(t.ok);
+  std::vector<std::uint32_t> helpful;
+  EXPECT_EQ(h_of_initial_state(t.task, &helpful), 10);
+  ASSERT_EQ(helpful.size(), 1u);
+  EXPECT_EQ(t.task.actions[helpful[0] / 2].name, "pour");
+  // The relaxation reaches the goal at the first pour's end at the earliest.
+  RelaxedPlanHeuristic h(t.task, 0.001);
+  std::vector<bool> atoms = t.task.init;
+  std::vector<double> fluents = t.task.init_fluents;
+  ASSERT_EQ(h.evaluate(atoms, fluents, {}, 0, 0.0, nullptr), 10);
+  EXPECT_GE(h.goal_time(), 2.0);
+  // Three units in: two pours left; a pour of two units: one.
+  auto level = std::find(t.task.fluent_names.begin(), t.task.fluent_names.end(), "(level)");
+  ASSERT_NE(level, t.task.fluent_names.end());
+  fluents[level - t.task.fluent_names.begin()] = 3;
+  EXPECT_EQ(h.evaluate(atoms, fluents, {}, 0, 0.0, nullptr), 4);
+  Problem wide = fill("(open) (= (level) 0) (= (spout) 2)", "(>= (level) 5)");
+  ASSERT_TRUE(wide.ok);
+  EXPECT_EQ(h_of_initial_state(wide.task), 6);
+  // Down to -2, two drains; exactly 3, three pours; strictly above 2, three pours.
+  EXPECT_EQ(h_of_initial_state(fill("(open) (= (level) 0) (= (spout) 1)", "(<= (level) -2)").task), 2);
+  EXPECT_EQ(h_of_initial_state(fill("(open) (= (level) 0) (= (spout) 1)", "(= (level) 3)").task), 6);
+  EXPECT_EQ(h_of_initial_state(fill("(open) (= (level) 0) (= (spout) 1)", "(> (level) 2)").task), 6);
+  // A goal already met costs nothing.
+  EXPECT_EQ(h_of_initial_state(fill("(open) (= (level) 7) (= (spout) 1)", "(>= (level) 5)").task), 0);
+}
+
+TEST(Heuristic, ANumericGoalNothingCanReachIsADeadEnd) {
+  // Closed: no pour, and draining only lowers the level.
+  Problem closed = fill("(= (level) 0) (= (spout) 1)", "(>= (level) 5)");
+  ASSERT_TRUE(closed.ok);
+  EXPECT_EQ(h_of_initial_state(closed.task), RelaxedPlanHeuristic::kDeadEnd);
+  // A pour whose numeric condition fails in every state (the spout never changes) reaches nothing.
+  Problem dry = fill("(open) (= (level) 0) (= (spout) 0)", "(>= (level) 5)");
+  ASSERT_TRUE(dry.ok);
+  EXPECT_EQ(h_of_initial_state(dry.task), RelaxedPlanHeuristic::kDeadEnd);
+  SearchResult r = search(closed.task, first_plan(2.0));
+  EXPECT_EQ(r.outcome, SearchOutcome::Unsolvable);
+}
+
+TEST(Search, ANumericGoalIsPlannedWithRepeatedActions) {
+  Problem t = fill("(open) (= (level) 1) (= (spout) 1)", "(>= (level) 4)");
+  ASSERT_TRUE(t.ok);
+  SearchResult r = search(t.task, first_plan());
+  ASSERT_TRUE(ValidPlan(t, r));
+  EXPECT_EQ(r.plan.steps.size(), 3u) << format_plan(r.plan);
+  EXPECT_LE(r.stats.expanded, 10u);
+}
+
 const char* kShop = R"(
 (define (domain shop)
   (:requirements :strips :durative-actions :timed-initial-literals)
