@@ -117,6 +117,24 @@ bool intersects(const std::vector<std::uint32_t>& a, const std::vector<std::uint
   return false;
 }
 
+// Sorted atoms and fluents a step reads or writes.
+struct Footprint {
+  std::vector<AtomId> atoms;
+  std::vector<FluentId> fluents;
+  Footprint(const std::vector<AtomId>& a, const std::vector<FluentId>& f) : atoms(a), fluents(f) {}
+  bool empty() const { return atoms.empty() && fluents.empty(); }
+  void remove(const std::vector<AtomId>& a, const std::vector<FluentId>& f) {
+    auto minus = [](std::vector<std::uint32_t>& xs, const std::vector<std::uint32_t>& ys) {
+      if (xs.empty() || ys.empty()) return;
+      xs.erase(std::remove_if(xs.begin(), xs.end(),
+                              [&](std::uint32_t x) { return std::binary_search(ys.begin(), ys.end(), x); }),
+               xs.end());
+    };
+    minus(atoms, a);
+    minus(fluents, f);
+  }
+};
+
 std::uint64_t mix(std::uint64_t h, std::uint64_t v) {
   h ^= v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
   return h;
@@ -332,16 +350,23 @@ bool Searcher::schedule(Node& node, std::shared_ptr<StepRecord> rec, double fixe
       t = std::max(t, std::max(frozen_->fluent_read[f], frozen_->fluent_write[f]) + eps);
     rec->floor = t;
   }
-  for (const StepRecord* r = node.last.get(); r; r = r->prev.get()) {
+  // The steps it interferes with, newest first, but per atom or fluent only back to the newest
+  // step that wrote it: that one follows every earlier step touching it (by the same rule, when
+  // it was planned), so the earlier ones add no constraint. (Linking every interfering step made
+  // a plan of n steps that all change one fluent hold n^2/2 links.)
+  Footprint reads(mine.reads, mine.fluent_reads), writes(mine.writes, mine.fluent_writes);
+  reads.remove(writes.atoms, writes.fluents);  // what it writes it also orders against readers
+  for (const StepRecord* r = node.last.get(); r && !(reads.empty() && writes.empty()); r = r->prev.get()) {
     const Snap& theirs = *r->snap;
-    bool interferes = intersects(mine.reads, theirs.writes) || intersects(mine.writes, theirs.reads) ||
-                      intersects(mine.writes, theirs.writes) || intersects(mine.fluent_reads, theirs.fluent_writes) ||
-                      intersects(mine.fluent_writes, theirs.fluent_reads) ||
-                      intersects(mine.fluent_writes, theirs.fluent_writes);
-    if (interferes) {
-      rec->preds.emplace_back(r->index, eps);
-      t = std::max(t, r->time + eps);
-    }
+    bool interferes = intersects(reads.atoms, theirs.writes) || intersects(writes.atoms, theirs.reads) ||
+                      intersects(writes.atoms, theirs.writes) || intersects(reads.fluents, theirs.fluent_writes) ||
+                      intersects(writes.fluents, theirs.fluent_reads) ||
+                      intersects(writes.fluents, theirs.fluent_writes);
+    if (!interferes) continue;
+    rec->preds.emplace_back(r->index, eps);
+    t = std::max(t, r->time + eps);
+    reads.remove(theirs.writes, theirs.fluent_writes);
+    writes.remove(theirs.writes, theirs.fluent_writes);
   }
   if (rec->kind == StepRecord::Kind::End) {
     rec->preds.emplace_back(static_cast<std::uint32_t>(rec->start_index), rec->duration);
