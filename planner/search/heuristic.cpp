@@ -531,7 +531,9 @@ std::pair<int, std::uint32_t> RelaxedPlanHeuristic::numeric_achiever(std::uint32
   for (auto [f, w] : l.terms) value += w * fluents[f];
   // The form must go up (>=, >, or = from below) or down (= from above), by `need`.
   double direction = l.op == pddl::CompareOp::Eq && value > 0 ? -1 : 1;
-  double need = -direction * value;
+  // Applications of its users beyond the first that use up what it needs again (an association
+  // made twice consumes its inputs twice) raise the need.
+  double need = -direction * value + (direction > 0 ? extra_need_[c] : 0.0);
   const double inf = std::numeric_limits<double>::infinity();
   double best_gain = 0;
   auto best = static_cast<std::uint32_t>(achiever_[fact]);
@@ -559,6 +561,27 @@ std::pair<int, std::uint32_t> RelaxedPlanHeuristic::numeric_achiever(std::uint32
   double times = std::ceil(need / best_gain - 1e-9);
   if (l.op == pddl::CompareOp::Gt && need - times * best_gain >= -1e-9) times += 1;
   return {static_cast<int>(std::clamp(times, 1.0, 1000.0)), best};
+}
+
+double RelaxedPlanHeuristic::used_up(std::uint32_t a, std::uint32_t c, const std::vector<bool>& atoms,
+                                     const std::vector<double>& fluents) const {
+  // The net change one application of the action (start and end) makes to the condition's form,
+  // when it lowers it.
+  const Linear& l = numeric_[c];
+  StateView view{atoms, fluents, duration_[a]};
+  double change = 0;
+  for (const Snap* snap : {&task_.actions[a].start, &task_.actions[a].end})
+    for (const auto& g : snap->effects) {
+      if (g.condition.kind != Formula::Kind::True) continue;
+      for (const auto& e : g.numeric)
+        for (auto [f, w] : l.terms)
+          if (f == e.fluent) {
+            double old = fluents[f];
+            double d = numeric_effect(e.kind, old, planner::evaluate(e.value, view)) - old;
+            if (!std::isnan(d)) change += w * d;
+          }
+    }
+  return change < 0 ? -change : 0.0;
 }
 
 void RelaxedPlanHeuristic::explore_layers(const std::vector<bool>& atoms, const std::vector<double>& fluents,
@@ -789,12 +812,24 @@ int RelaxedPlanHeuristic::evaluate(const std::vector<bool>& atoms, const std::ve
     return true;
   };
   int count = 0;
+  extra_need_.assign(numeric_.size(), 0.0);
+  repeats_.assign(task_.actions.size(), 1);
   auto use = [&](std::uint32_t u, int times) {
     const Unit& unit = units_[u];
     if (unit.snap != kAxiomSnap) count += times;
     // An end repeated is its action repeated: its start too (once is counted through started(a)).
-    bool end = unit.snap < 2 * task_.actions.size() && unit.snap % 2 == 1;
+    bool action = unit.snap < 2 * task_.actions.size();
+    bool end = action && unit.snap % 2 == 1;
     if (end) count += times - 1;
+    if (action) {
+      std::uint32_t a = unit.snap / 2;
+      if (end) repeats_[a] = std::max(repeats_[a], times);
+      int k = std::max(times, repeats_[a]);
+      for (auto p : unit.pre)
+        if (p >= numeric_base_ && k > 1)
+          extra_need_[p - numeric_base_] +=
+              (k - 1) * used_up(a, static_cast<std::uint32_t>(p - numeric_base_), atoms, fluents);
+    }
     if (used_[u]) return;
     used_[u] = true;
     if (unit.snap < 2 * task_.actions.size() && !loaded_[unit.snap / 2]) {

@@ -92,6 +92,9 @@ class RelaxedPlanHeuristic {
   // Widens the intervals by a unit's numeric effects; `reached` gets the conditions that then hold.
   void apply_numeric(std::uint32_t u, std::vector<std::uint32_t>& reached);
   bool relaxed_holds(const Linear& c) const;
+  // How much one application of action a lowers numeric condition c's form (0 if it does not).
+  double used_up(std::uint32_t a, std::uint32_t c, const std::vector<bool>& atoms,
+                 const std::vector<double>& fluents) const;
   // How often the relaxed plan applies a unit to make numeric condition `c` hold, and which unit.
   std::pair<int, std::uint32_t> numeric_achiever(std::uint32_t c, const std::vector<bool>& atoms,
                                                  const std::vector<double>& fluents) const;
@@ -111,8 +114,10 @@ class RelaxedPlanHeuristic {
   std::vector<std::vector<std::uint32_t>> conditions_reading_;  // fluent -> numeric conditions
   std::vector<std::vector<std::uint32_t>> numeric_units_;       // numeric condition -> units changing its fluents
   std::vector<Interval> box_;                                   // per fluent, during an exploration
-  std::vector<double> static_duration_;            // per action: its shortest duration, NaN when state-dependent
-  std::vector<double> duration_;                   // per action: the shortest duration last seen
+  std::vector<double> extra_need_;       // per numeric condition, in an extraction: what repeated users use up
+  std::vector<int> repeats_;             // per action, in an extraction: how often the relaxed plan applies it
+  std::vector<double> static_duration_;  // per action: its shortest duration, NaN when state-dependent
+  std::vector<double> duration_;         // per action: the shortest duration last seen
   std::vector<std::vector<std::uint32_t>> locks_;  // per action
   std::uint32_t locks_count_ = 0;
   std::vector<std::vector<std::uint32_t>> units_adding_;  // fact -> units
