@@ -376,6 +376,8 @@ class Job:
         else:
             cmd = [a.restock, "plan", self.p["domain_file"], self.p["problem_file"], "--time-limit",
                    "%g" % a.time_limit]
+        if a.first:
+            cmd.append("--first")
         self.child = Child(cmd, self.base.with_suffix(".plan"), self.base.with_suffix(".err"),
                            a.time_limit, a.wall_factor * a.time_limit, a.memory_limit)
         self.phase = "plan"
@@ -734,8 +736,10 @@ def build_report(records, refs, args, meta, markdown):
     render = render_markdown if markdown else render_text
     h = (lambda t: "### " + t) if markdown else (lambda t: "== " + t)
     parts = []
-    parts.append("restock %s (%s), %g s CPU per problem, -j %d%s, %s" % (
-        meta["restock_version"], meta["git"], args.time_limit, args.jobs,
+    parts.append("restock %s (%s), %g s CPU per problem%s, -j %d%s, %s" % (
+        meta["restock_version"], meta["git"], args.time_limit,
+        " (first plans: coverage as with improvement, makespans of the first plan)" if meta.get("first") else "",
+        args.jobs,
         "" if args.jobs == 1 else " (reference figures are for one run at a time; this run shared the cores)",
         meta["date"]))
     by_suite = group_by(records, "suite")
@@ -789,6 +793,9 @@ def main(argv=None):
                                                        str(PROJECT_ROOT.parent / "shared" / "benchmarks" / "pddl")),
                     help="shared benchmark folder (default $RESTOCK_SHARED, else ../shared/benchmarks/pddl)")
     ap.add_argument("--time-limit", type=float, default=60.0, help="CPU seconds per problem (default 60)")
+    ap.add_argument("--first", action="store_true",
+                    help="stop each run at its first plan (restock plan --first): the same coverage in less time, "
+                         "makespans before improvement")
     ap.add_argument("--suites", default=",".join(ALL_SUITES),
                     help="comma list of ipc,features,scaled (the default) and store-scale")
     ap.add_argument("--domains", default=None, help="IPC domains: comma list of globs on the folder name")
@@ -857,7 +864,7 @@ def main(argv=None):
     meta = {"date": datetime.datetime.now().isoformat(timespec="seconds"),
             "restock": args.restock, "restock_version": version_of(args.restock), "git": git_rev(),
             "host": platform.node(), "cpus": os.cpu_count(), "python": platform.python_version(),
-            "time_limit_s": args.time_limit, "jobs": args.jobs, "memory_limit_mb": args.memory_limit,
+            "time_limit_s": args.time_limit, "first": args.first, "jobs": args.jobs, "memory_limit_mb": args.memory_limit,
             "instances": args.instances, "instance_range": args.instance_range, "suites": suites, "domains": args.domains, "shared": str(shared),
             "work": str(work)}
     log("restock %s (%s): %d problems, %g s CPU each, -j %d, logs in %s" % (
