@@ -182,6 +182,37 @@ class Searcher {
       ++stats_.symmetric_groups;
       stats_.symmetric_objects += g.size();
     }
+    // What each durative action's end breaks of other actions' invariants (see ends_deadlock).
+    end_breaks_.resize(task.actions.size());
+    invariant_pos_.resize(task.actions.size());
+    invariant_neg_.resize(task.actions.size());
+    for (std::size_t a = 0; a < task.actions.size(); ++a) {
+      const GroundAction& act = task.actions[a];
+      if (!act.durative) continue;
+      auto& [dels, adds] = end_breaks_[a];
+      for (const auto& g : act.end.effects) {
+        if (g.condition.kind != Formula::Kind::True) continue;
+        dels.insert(dels.end(), g.del.begin(), g.del.end());
+        adds.insert(adds.end(), g.add.begin(), g.add.end());
+      }
+      std::vector<const Formula*> stack = {&act.invariant};
+      while (!stack.empty()) {
+        const Formula* f = stack.back();
+        stack.pop_back();
+        if (f->kind == Formula::Kind::Atom) invariant_pos_[a].push_back(f->atom);
+        if (f->kind == Formula::Kind::NotAtom) invariant_neg_[a].push_back(f->atom);
+        if (f->kind == Formula::Kind::And)
+          for (const auto& c : f->children) stack.push_back(&c);
+      }
+      for (auto* v : {&dels, &adds, &invariant_pos_[a], &invariant_neg_[a]}) {
+        std::sort(v->begin(), v->end());
+        v->erase(std::unique(v->begin(), v->end()), v->end());
+      }
+      // Deleted and added again: true after the end.
+      dels.erase(std::remove_if(dels.begin(), dels.end(),
+                                [&](AtomId x) { return std::binary_search(adds.begin(), adds.end(), x); }),
+                 dels.end());
+    }
     if (symmetry_.gave_up() && options_.progress)
       options_.progress("interchangeable objects: the set-up took a quarter of the time limit; searching without them");
   }
@@ -236,6 +267,7 @@ class Searcher {
   void progress(const char* phase, int h);
 
   bool open_ends_fit(const Node& m, SnapRef ref) const;
+  bool ends_deadlock(const Node& m, std::uint32_t started) const;
   double longest_gap(const Node& m, std::uint32_t from) const;
   bool better_step(const Node& a, const Node& b) const;
   std::optional<Node> hill_climb();
@@ -251,6 +283,10 @@ class Searcher {
   RelaxedPlanHeuristic heuristic_;
   ObjectSymmetry symmetry_;
   std::vector<Snap> til_snaps_;  // the footprint of each timed literal
+  // Per durative action: the atoms its end deletes and adds unconditionally; the atoms its
+  // invariant needs true and false (conjuncts).
+  std::vector<std::pair<std::vector<AtomId>, std::vector<AtomId>>> end_breaks_;
+  std::vector<std::vector<AtomId>> invariant_pos_, invariant_neg_;
   double mean_snap_duration_ = 1;
   SearchStats stats_;
   std::size_t clock_checks_ = 0;
@@ -547,6 +583,7 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
   }
   if (!schedule(m, rec, fixed_time, start_time)) return std::nullopt;
   if (!open_ends_fit(m, ref)) return std::nullopt;
+  if (ref.kind == StepRecord::Kind::Start && m.open.size() > 1 && ends_deadlock(m, ref.id)) return std::nullopt;
   if (ref.kind == StepRecord::Kind::Start)
     std::lower_bound(m.open.begin(), m.open.end(), Running{ref.id, 0, 0, 0, 0, {}})->start_time = rec->time;
   // The state's time is its latest step (scheduling may have moved earlier steps later); the
@@ -585,6 +622,31 @@ double Searcher::longest_gap(const Node& m, std::uint32_t from) const {
 // whatever comes later (required concurrency: a fuse mended by the light of a match must be done
 // before the match burns out), so the node is not generated, as POPF's temporal network rejects
 // it. Only chains from the start count: steps that may still move later are left to the schedule.
+// Whether the running actions can no longer all end. An action whose end breaks another running
+// action's invariant (deletes an atom it needs, adds one it needs false) can end only after that
+// one has ended: the invariant holds until then, and the two ends interfere, so they do not share
+// a time. A cycle of such orders through the action just started leaves no order for the ends (two
+// images taken with one calibration, each over all calibrated, each uncalibrating at its end).
+bool Searcher::ends_deadlock(const Node& m, std::uint32_t started) const {
+  auto after = [&](std::uint32_t a, std::uint32_t b) {  // a's end must follow b's
+    return intersects(end_breaks_[a].first, invariant_pos_[b]) || intersects(end_breaks_[a].second, invariant_neg_[b]);
+  };
+  std::vector<std::uint32_t> stack = {started};
+  std::vector<bool> seen(m.open.size(), false);
+  while (!stack.empty()) {
+    std::uint32_t a = stack.back();
+    stack.pop_back();
+    for (std::size_t i = 0; i < m.open.size(); ++i) {
+      std::uint32_t b = m.open[i].action;
+      if (b == a || seen[i] || !after(a, b)) continue;
+      if (b == started) return true;
+      seen[i] = true;
+      stack.push_back(b);
+    }
+  }
+  return false;
+}
+
 bool Searcher::open_ends_fit(const Node& m, SnapRef ref) const {
   if (m.open.empty() || ref.kind == StepRecord::Kind::Til || !m.last) return true;
   const Snap& mine = *m.last->snap;

@@ -347,6 +347,47 @@ TEST(Search, RequiredConcurrencyScalesWhenEveryCandleMustServeTwoWires) {
   }
 }
 
+// A camera stays calibrated over each image and loses its calibration at the image's end: two
+// images taken at once can never both end.
+const char* kCamera = R"(
+(define (domain camera)
+  (:requirements :strips :typing :durative-actions)
+  (:types objective)
+  (:predicates (calibrated) (have ?o - objective))
+  (:durative-action calibrate
+    :parameters () :duration (= ?duration 2)
+    :condition (at start (not (calibrated)))
+    :effect (at end (calibrated)))
+  (:durative-action take-image
+    :parameters (?o - objective) :duration (= ?duration 5)
+    :condition (over all (calibrated))
+    :effect (and (at end (have ?o)) (at end (not (calibrated))))))
+)";
+
+std::string camera_problem(int objectives) {
+  std::string objects, goal;
+  for (int i = 0; i < objectives; ++i) {
+    objects += " o" + std::to_string(i);
+    goal += " (have o" + std::to_string(i) + ")";
+  }
+  return "(define (problem p) (:domain camera) (:objects" + objects + " - objective) (:init) (:goal (and" + goal +
+         ")))";
+}
+
+TEST(Search, RunningActionsThatCannotAllEndAreNotStarted) {
+  // Each image needs a calibration of its own; starting a second image during the first leaves
+  // ends that no order allows, and the search does not go there.
+  for (int objectives : {3, 8}) {
+    Problem t = load(kCamera, camera_problem(objectives));
+    ASSERT_TRUE(t.ok);
+    SearchResult r = search(t.task, first_plan(10.0));
+    ASSERT_TRUE(ValidPlan(t, r)) << objectives << " objectives";
+    EXPECT_EQ(r.plan.steps.size(), 2u * objectives) << format_plan(r.plan);
+    // Four steps per image and a few alternatives (starting images at once generated twice as many).
+    EXPECT_LE(r.stats.generated, 5u * objectives) << objectives << " objectives";
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // The temporal relaxed planning graph heuristic
 
