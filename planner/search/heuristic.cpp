@@ -131,6 +131,16 @@ std::pair<double, double> range_of(const NumTerm& t, const std::vector<bool>& ch
 
 }  // namespace
 
+template <class Lists>
+void RelaxedPlanHeuristic::Rows::assign(const Lists& lists) {
+  start.assign(1, 0);
+  data.clear();
+  for (const auto& l : lists) {
+    data.insert(data.end(), l.begin(), l.end());
+    start.push_back(static_cast<std::uint32_t>(data.size()));
+  }
+}
+
 RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilon)
     : task_(task), epsilon_(epsilon), tick_scale_(16.0 / epsilon) {
   atoms_ = task.atom_names.size();
@@ -250,6 +260,18 @@ RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilo
   units_needing_.assign(facts_, {});
   for (std::uint32_t u = 0; u < units_.size(); ++u)
     for (auto f : units_[u].pre) units_needing_[f].push_back(u);
+  needing_.assign(units_needing_);
+  std::vector<std::vector<std::uint32_t>> pres, adds;
+  for (const auto& u : units_) {
+    pres.push_back(u.pre);
+    adds.push_back(u.add);
+  }
+  pres_.assign(pres);
+  adds_.assign(adds);
+  for (std::uint32_t u = 0; u < units_.size(); ++u) {
+    unit_snap_.push_back(units_[u].snap);
+    if (units_[u].snap != kAxiomSnap && units_[u].snap >= 2 * n) til_units_.push_back(u);
+  }
   // Per unit with numeric effects: the range of each effect's value; per condition: the units
   // that change one of its fluents.
   conditions_reading_.assign(task.fluent_names.size(), {});
@@ -410,18 +432,18 @@ std::uint64_t RelaxedPlanHeuristic::tick(double t) const {
 }
 
 double RelaxedPlanHeuristic::unit_time(std::uint32_t u, const std::vector<double>& fluents) {
-  const Unit& unit = units_[u];
+  const std::uint32_t snap = unit_snap_[u];
   const std::size_t n = task_.actions.size();
   double latest = 0;
-  for (auto f : unit.pre) latest = std::max(latest, time_[f]);
-  if (unit.snap == kAxiomSnap) return latest;
-  if (unit.snap >= 2 * n) return std::max(epsilon_, task_.tils[unit.snap - 2 * n].time - now_);
-  std::uint32_t a = unit.snap / 2;
-  if (!task_.actions[a].durative || unit.snap % 2 == 0) return latest + epsilon_;
+  for (auto f : pres_.row(u)) latest = std::max(latest, time_[f]);
+  if (snap == kAxiomSnap) return latest;
+  if (snap >= 2 * n) return std::max(epsilon_, task_.tils[snap - 2 * n].time - now_);
+  std::uint32_t a = snap / 2;
+  if (!task_.actions[a].durative || snap % 2 == 0) return latest + epsilon_;
   // An end: its duration after the start, or what remains of it when the action is running.
   std::uint32_t started = static_cast<std::uint32_t>(atoms_ + a);
   double others = 0;
-  for (auto f : unit.pre)
+  for (auto f : pres_.row(u))
     if (f != started) others = std::max(others, time_[f]);
   double end;
   if (!std::isnan(running_remaining_[a])) {
@@ -443,14 +465,10 @@ void RelaxedPlanHeuristic::reset(std::size_t next_til) {
   achiever_.assign(facts_, -1);
   unit_time_.assign(units_.size(), inf);
   missing_.resize(units_.size());
-  for (std::uint32_t u = 0; u < units_.size(); ++u) {
-    const Unit& unit = units_[u];
-    // Timed literals already applied are not available again.
-    if (unit.snap != kAxiomSnap && unit.snap >= 2 * n && unit.snap - 2 * n < next_til)
-      missing_[u] = 1u << 30;
-    else
-      missing_[u] = static_cast<std::uint32_t>(unit.pre.size());
-  }
+  for (std::uint32_t u = 0; u < units_.size(); ++u) missing_[u] = pres_.start[u + 1] - pres_.start[u];
+  // Timed literals already applied are not available again.
+  for (auto u : til_units_)
+    if (units_[u].snap - 2 * n < next_til) missing_[u] = 1u << 30;
 }
 
 void RelaxedPlanHeuristic::reset_numeric(const std::vector<double>& fluents, std::vector<std::uint32_t>& now_facts) {
@@ -591,7 +609,7 @@ void RelaxedPlanHeuristic::explore_layers(const std::vector<bool>& atoms, const 
   reset(next_til);
   auto now_fact = [&](std::uint32_t f) {
     time_[f] = 0;
-    for (auto u : units_needing_[f]) --missing_[u];
+    for (auto u : needing_.row(f)) --missing_[u];
   };
   for (std::size_t f = 0; f < atoms_; ++f)
     if (atoms[f]) now_fact(static_cast<std::uint32_t>(f));
@@ -605,13 +623,13 @@ void RelaxedPlanHeuristic::explore_layers(const std::vector<bool>& atoms, const 
     next_facts.clear();
     for (auto u : ready) {
       unit_time_[u] = level;
-      for (auto f : units_[u].add)
+      for (auto f : adds_.row(u))
         if (time_[f] == inf) {
           time_[f] = level + 1;
           achiever_[f] = static_cast<int>(u);
           next_facts.push_back(f);
         }
-      if (!units_[u].numeric) continue;
+      if (numeric_.empty() || !units_[u].numeric) continue;
       reached.clear();
       apply_numeric(u, reached);
       for (auto f : reached)
@@ -623,7 +641,7 @@ void RelaxedPlanHeuristic::explore_layers(const std::vector<bool>& atoms, const 
     }
     ready.clear();
     for (auto f : next_facts)
-      for (auto u : units_needing_[f])
+      for (auto u : needing_.row(f))
         if (--missing_[u] == 0) ready.push_back(u);
   }
 }
@@ -644,17 +662,17 @@ void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::ve
   auto reach = [&](std::uint32_t u) {
     double t = unit_time(u, fluents);
     // A fact only the state has, which a timed literal deletes, cannot serve after that time.
-    for (auto f : units_[u].pre)
+    for (auto f : pres_.row(u))
       if (deadline_[f] < t - 1e-9) return;
     unit_time_[u] = t;
-    for (auto f : units_[u].add)
+    for (auto f : adds_.row(u))
       if (t < time_[f]) {
         time_[f] = t;
         achiever_[f] = static_cast<int>(u);
         push(t, f);
       }
     // Its numeric effects widen the intervals at time t, in the order of time (as an event).
-    if (units_[u].numeric) push(t, static_cast<std::uint32_t>(facts_ + u));
+    if (!numeric_.empty() && units_[u].numeric) push(t, static_cast<std::uint32_t>(facts_ + u));
   };
   // Facts of the state (time 0) first: everything they lead to comes at least epsilon later.
   std::vector<std::uint32_t>& now_facts = scratch_;
@@ -692,7 +710,7 @@ void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::ve
   for (std::uint32_t u = 0; u < units_.size(); ++u)
     if (missing_[u] == 0) reach(u);
   for (auto f : now_facts)
-    for (auto u : units_needing_[f])
+    for (auto u : needing_.row(f))
       if (--missing_[u] == 0) reach(u);
   std::vector<std::uint32_t> reached;
   while (!queue_.empty()) {
@@ -711,7 +729,7 @@ void RelaxedPlanHeuristic::explore(const std::vector<bool>& atoms, const std::ve
     }
     if (done_[f]) continue;  // reached again, earlier: already processed
     done_[f] = true;
-    for (auto u : units_needing_[f])
+    for (auto u : needing_.row(f))
       if (--missing_[u] == 0) reach(u);
   }
   for (const auto& r : open) running_remaining_[r.action] = std::nan("");

@@ -73,6 +73,19 @@ class RelaxedPlanHeuristic {
   };
   // The range of each numeric effect's value (fluents that change taken as unbounded), per unit.
   std::vector<std::vector<std::pair<double, double>>> amounts_;
+  // Lists per index in one array (compressed rows: row i is data[start[i], start[i + 1])), for
+  // the exploration's inner loops, which a vector per unit or fact sent to memory on every step.
+  struct Rows {
+    struct Span {
+      const std::uint32_t *b, *e;
+      const std::uint32_t* begin() const { return b; }
+      const std::uint32_t* end() const { return e; }
+    };
+    std::vector<std::uint32_t> start, data;
+    template <class Lists>
+    void assign(const Lists& lists);
+    Span row(std::size_t i) const { return {data.data() + start[i], data.data() + start[i + 1]}; }
+  };
   // A numeric condition as sum(weight * fluent) + constant OP 0, OP one of >=, >, =.
   struct Linear {
     std::vector<std::pair<FluentId, double>> terms;
@@ -107,6 +120,9 @@ class RelaxedPlanHeuristic {
   std::size_t atoms_ = 0, facts_ = 0;  // facts = atoms + started(a) + ended(a)
   std::vector<Unit> units_;
   std::vector<std::vector<std::uint32_t>> units_needing_;  // fact -> units
+  Rows needing_, pres_, adds_;                             // the same, and units' pre and add, as rows
+  std::vector<std::uint32_t> til_units_;                   // units of timed literals
+  std::vector<std::uint32_t> unit_snap_;                   // units_[u].snap
   std::vector<std::vector<std::uint32_t>> goal_alternatives_;
   // Numeric conditions: fact numeric_base_ + i is numeric_[i].
   std::size_t numeric_base_ = 0;
