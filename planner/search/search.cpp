@@ -213,6 +213,41 @@ class Searcher {
                                 [&](AtomId x) { return std::binary_search(adds.begin(), adds.end(), x); }),
                  dels.end());
     }
+    // Atoms a timed literal deletes for good (no action and no timed literal adds them): an action
+    // that needs one at its end or over all cannot end at or after that time.
+    std::vector<bool> added(task.atom_names.size(), false);
+    for (const auto& act : task.actions)
+      for (const Snap* snap : {&act.start, &act.end})
+        for (const auto& g : snap->effects)
+          for (auto f : g.add) added[f] = true;
+    for (const auto& til : task.tils)
+      if (til.add) added[til.atom] = true;
+    for (const auto& til : task.tils)
+      if (!til.add && !added[til.atom]) {
+        if (til_deadline_.empty())
+          til_deadline_.assign(task.atom_names.size(), std::numeric_limits<double>::infinity());
+        til_deadline_[til.atom] = std::min(til_deadline_[til.atom], til.time);
+      }
+    if (!til_deadline_.empty()) {
+      end_needs_.resize(task.actions.size());
+      for (std::size_t a = 0; a < task.actions.size(); ++a) {
+        if (!task.actions[a].durative) continue;
+        std::vector<const Formula*> stack = {&task.actions[a].end.condition};
+        while (!stack.empty()) {
+          const Formula* f = stack.back();
+          stack.pop_back();
+          if (f->kind == Formula::Kind::Atom) end_needs_[a].push_back(f->atom);
+          if (f->kind == Formula::Kind::And)
+            for (const auto& c : f->children) stack.push_back(&c);
+        }
+        end_needs_[a].insert(end_needs_[a].end(), invariant_pos_[a].begin(), invariant_pos_[a].end());
+        auto& needs = end_needs_[a];
+        needs.erase(
+            std::remove_if(needs.begin(), needs.end(),
+                           [&](AtomId x) { return til_deadline_[x] == std::numeric_limits<double>::infinity(); }),
+            needs.end());
+      }
+    }
     if (symmetry_.gave_up() && options_.progress)
       options_.progress("interchangeable objects: the set-up took a quarter of the time limit; searching without them");
   }
@@ -287,6 +322,10 @@ class Searcher {
   // invariant needs true and false (conjuncts).
   std::vector<std::pair<std::vector<AtomId>, std::vector<AtomId>>> end_breaks_;
   std::vector<std::vector<AtomId>> invariant_pos_, invariant_neg_;
+  // Per atom: when a timed literal deletes it for good (empty: no such atom); per durative action:
+  // such atoms its end or its invariant needs.
+  std::vector<double> til_deadline_;
+  std::vector<std::vector<AtomId>> end_needs_;
   double mean_snap_duration_ = 1;
   SearchStats stats_;
   std::size_t clock_checks_ = 0;
@@ -584,8 +623,17 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
   if (!schedule(m, rec, fixed_time, start_time)) return std::nullopt;
   if (!open_ends_fit(m, ref)) return std::nullopt;
   if (ref.kind == StepRecord::Kind::Start && m.open.size() > 1 && ends_deadlock(m, ref.id)) return std::nullopt;
-  if (ref.kind == StepRecord::Kind::Start)
-    std::lower_bound(m.open.begin(), m.open.end(), Running{ref.id, 0, 0, 0, 0, {}})->start_time = rec->time;
+  if (ref.kind == StepRecord::Kind::Start) {
+    auto running = std::lower_bound(m.open.begin(), m.open.end(), Running{ref.id, 0, 0, 0, 0, {}});
+    running->start_time = rec->time;
+    // Its end comes too late when an atom it needs then (or over all) is deleted for good by then
+    // (a delivery whose deadline passes while the batch is still in the pipe).
+    if (!end_needs_.empty()) {
+      double end = rec->time + running->duration;
+      for (auto p : end_needs_[ref.id])
+        if (til_deadline_[p] <= end + 1e-9) return std::nullopt;
+    }
+  }
   // The state's time is its latest step (scheduling may have moved earlier steps later); the
   // makespan also counts the ends of running actions.
   m.makespan = m.now;

@@ -723,6 +723,20 @@ TEST(Search, NumericInvariantIsProtectedFromLaterSteps) {
 // ---------------------------------------------------------------------------------------------
 // Timed initial literals
 
+TEST(Search, AnActionIsNotStartedWhenADeadlinePassesBeforeItsEnd) {
+  // (open) closes at 5 for good and quick needs it at its end, 10 after its start: only slow
+  // reaches the goal, and quick is not started at all.
+  Problem t = load(kDeadline,
+                   "(define (problem p) (:domain deadline) (:init (open) (slow-ok) (at 5 (not (open))))"
+                   " (:goal (done)))");
+  ASSERT_TRUE(t.ok);
+  SearchResult r = search(t.task, first_plan());
+  ASSERT_TRUE(ValidPlan(t, r));
+  ASSERT_NE(step(r.plan, "(slow)"), nullptr) << format_plan(r.plan);
+  EXPECT_EQ(step(r.plan, "(quick)"), nullptr) << format_plan(r.plan);
+  EXPECT_LE(r.stats.generated, 4u);  // slow's start and end, the timed literal (starting quick too: 10)
+}
+
 // A tank filled one unit per pour (at its end) and drained one unit at a time.
 const char* kFill = R"(
 (define (domain fill)
