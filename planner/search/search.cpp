@@ -1040,7 +1040,8 @@ std::optional<Node> Searcher::best_first(double weight, double bound) {
 std::optional<Node> Searcher::first_plan() {
   // The first plan: with agents (locks), hill-climbing on the temporal relaxation first, which
   // spreads work over them; then (or without agents) on FF's layered graph, which measured better
-  // on the IPC domains; lazy greedy best-first search on it if hill-climbing fails.
+  // on the IPC domains (but not with deadlines); lazy greedy best-first search on it if
+  // hill-climbing fails.
   std::optional<Node> found;
   if (heuristic_.has_locks()) {
     // A tenth of the time at most: where it does not lead to a plan quickly, the layered graph may.
@@ -1050,7 +1051,10 @@ std::optional<Node> Searcher::first_plan() {
     patience_over_ = false;
     patience_deadline_ = std::numeric_limits<double>::infinity();
   }
-  heuristic_.set_temporal(false);
+  // With deadlines (timed literals deleting atoms for good) the temporal relaxation throughout: the
+  // layered graph has no times and cannot see a deadline pass (pipesworld's deliveries: 11 of 15
+  // larger instances against 7 in 20 s; trucks: 1 against 0).
+  heuristic_.set_temporal(!til_deadline_.empty());
   if (!found && !timed_out_) found = hill_climb();
   if (!found && !timed_out_) found = lazy_greedy();
   return found;

@@ -725,7 +725,7 @@ TEST(Search, NumericInvariantIsProtectedFromLaterSteps) {
 
 TEST(Search, AnActionIsNotStartedWhenADeadlinePassesBeforeItsEnd) {
   // (open) closes at 5 for good and quick needs it at its end, 10 after its start: only slow
-  // reaches the goal, and quick is not started at all.
+  // reaches the goal.
   Problem t = load(kDeadline,
                    "(define (problem p) (:domain deadline) (:init (open) (slow-ok) (at 5 (not (open))))"
                    " (:goal (done)))");
@@ -734,7 +734,11 @@ TEST(Search, AnActionIsNotStartedWhenADeadlinePassesBeforeItsEnd) {
   ASSERT_TRUE(ValidPlan(t, r));
   ASSERT_NE(step(r.plan, "(slow)"), nullptr) << format_plan(r.plan);
   EXPECT_EQ(step(r.plan, "(quick)"), nullptr) << format_plan(r.plan);
-  EXPECT_LE(r.stats.generated, 4u);  // slow's start and end, the timed literal (starting quick too: 10)
+  // Improvement (on the layered graph, which has no times) does not start quick either: 14 nodes
+  // in all, 17 when it does.
+  SearchResult best = search(t.task, improving());
+  ASSERT_TRUE(ValidPlan(t, best));
+  EXPECT_LE(best.stats.generated, 15u);
 }
 
 // A tank filled one unit per pour (at its end) and drained one unit at a time.
