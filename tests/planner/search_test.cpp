@@ -787,6 +787,20 @@ TEST(Heuristic, ANumericGoalCountsEveryApplicationItNeeds) {
   EXPECT_EQ(h_of_initial_state(fill("(open) (= (level) 0) (= (spout) 1)", "(> (level) 2)").task), 6);
   // A goal already met costs nothing.
   EXPECT_EQ(h_of_initial_state(fill("(open) (= (level) 7) (= (spout) 1)", "(>= (level) 5)").task), 0);
+  // FF's layered graph counts the same.
+  RelaxedPlanHeuristic layered(t.task, 0.001);
+  layered.set_temporal(false);
+  fluents = t.task.init_fluents;
+  EXPECT_EQ(layered.evaluate(atoms, fluents, {}, 0, 0.0, nullptr), 10);
+  fluents[level - t.task.fluent_names.begin()] = 3;
+  EXPECT_EQ(layered.evaluate(atoms, fluents, {}, 0, 0.0, nullptr), 4);
+  Problem closed = fill("(= (level) 0) (= (spout) 1)", "(>= (level) 5)");
+  ASSERT_TRUE(closed.ok);
+  RelaxedPlanHeuristic layered_closed(closed.task, 0.001);
+  layered_closed.set_temporal(false);
+  std::vector<bool> closed_atoms = closed.task.init;
+  EXPECT_EQ(layered_closed.evaluate(closed_atoms, closed.task.init_fluents, {}, 0, 0.0, nullptr),
+            RelaxedPlanHeuristic::kDeadEnd);
 }
 
 TEST(Heuristic, ANumericGoalNothingCanReachIsADeadEnd) {
