@@ -141,6 +141,14 @@ std::vector<std::vector<AtomId>> relaxed_alternatives(const Formula& f) {
   return out;
 }
 
+void conjuncts(const Formula& f, std::vector<const Formula*>& out) {
+  if (f.kind != Formula::Kind::And) {
+    out.push_back(&f);
+    return;
+  }
+  for (const auto& c : f.children) conjuncts(c, out);
+}
+
 void formula_atoms(const Formula& f, std::vector<AtomId>& out) {
   if (f.kind == Formula::Kind::Atom || f.kind == Formula::Kind::NotAtom) out.push_back(f.atom);
   for (const auto& c : f.children) formula_atoms(c, out);

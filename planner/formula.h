@@ -31,6 +31,10 @@ void apply_axioms(const GroundTask& task, std::vector<bool>& atoms, const std::v
 /// exceed 64 the part is over-approximated as true. No alternative: the condition is false.
 std::vector<std::vector<AtomId>> relaxed_alternatives(const Formula& f);
 
+/// The parts a condition is a conjunction of (its And nodes flattened; itself if not an And):
+/// each holds whenever the condition does.
+void conjuncts(const Formula& f, std::vector<const Formula*>& out);
+
 /// The atoms a formula mentions, positively and negatively; the fluents it reads.
 void formula_atoms(const Formula& f, std::vector<AtomId>& out);
 void formula_fluents(const Formula& f, std::vector<FluentId>& out);

@@ -31,13 +31,6 @@ double shortest_duration(const GroundAction& act, const std::vector<double>* flu
   return lo;
 }
 
-// A numeric condition's comparisons that hold whenever it does: those it is a conjunction of.
-void conjunct_comparisons(const Formula& f, std::vector<const Formula*>& out) {
-  if (f.kind == Formula::Kind::Compare) out.push_back(&f);
-  if (f.kind == Formula::Kind::And)
-    for (const auto& c : f.children) conjunct_comparisons(c, out);
-}
-
 bool uses_duration_or(const NumTerm& t, const std::vector<bool>& changing) {
   if (t.kind == NumTerm::Kind::Duration) return true;
   if (t.kind == NumTerm::Kind::Fluent && t.fluent < changing.size() && changing[t.fluent]) return true;
@@ -158,9 +151,10 @@ RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilo
   std::map<std::vector<double>, std::uint32_t> numeric_ids;
   auto numeric_facts = [&](std::initializer_list<const Formula*> conditions) {
     std::vector<std::uint32_t> ids;
-    std::vector<const Formula*> comparisons;
-    for (const Formula* f : conditions) conjunct_comparisons(*f, comparisons);
-    for (const Formula* cmp : comparisons) {
+    std::vector<const Formula*> parts;
+    for (const Formula* f : conditions) conjuncts(*f, parts);
+    for (const Formula* cmp : parts) {
+      if (cmp->kind != Formula::Kind::Compare) continue;
       std::map<FluentId, double> terms;
       double constant = 0;
       if (!add_linear(cmp->lhs, 1, changing, task.init_fluents, terms, constant) ||
@@ -257,10 +251,10 @@ RelaxedPlanHeuristic::RelaxedPlanHeuristic(const GroundTask& task, double epsilo
     goal_alternatives_.back().insert(goal_alternatives_.back().end(), goal_numeric.begin(), goal_numeric.end());
   }
   facts_ = numeric_base_ + numeric_.size();
-  units_needing_.assign(facts_, {});
+  std::vector<std::vector<std::uint32_t>> units_needing(facts_);
   for (std::uint32_t u = 0; u < units_.size(); ++u)
-    for (auto f : units_[u].pre) units_needing_[f].push_back(u);
-  needing_.assign(units_needing_);
+    for (auto f : units_[u].pre) units_needing[f].push_back(u);
+  needing_.assign(units_needing);
   std::vector<std::vector<std::uint32_t>> pres, adds;
   for (const auto& u : units_) {
     pres.push_back(u.pre);
@@ -541,6 +535,22 @@ void RelaxedPlanHeuristic::apply_numeric(std::uint32_t u, std::vector<std::uint3
   }
 }
 
+namespace {
+
+// What one application of effect `e` adds to the form of `l` (0 when the form does not read its
+// fluent; NaN when the change is undefined, as from an undefined fluent).
+double form_change(const std::vector<std::pair<FluentId, double>>& terms, const NumericEffect& e,
+                   const StateView& view) {
+  for (auto [f, w] : terms)
+    if (f == e.fluent) {
+      double old = view.fluents[f];
+      return w * (numeric_effect(e.kind, old, planner::evaluate(e.value, view)) - old);
+    }
+  return 0;
+}
+
+}  // namespace
+
 std::pair<int, std::uint32_t> RelaxedPlanHeuristic::numeric_achiever(std::uint32_t c, const std::vector<bool>& atoms,
                                                                      const std::vector<double>& fluents) const {
   const Linear& l = numeric_[c];
@@ -561,13 +571,8 @@ std::pair<int, std::uint32_t> RelaxedPlanHeuristic::numeric_achiever(std::uint32
     StateView view{atoms, fluents, unit.snap < 2 * task_.actions.size() ? duration_[unit.snap / 2] : 0.0};
     double change = 0;
     for (const auto& e : *unit.numeric) {
-      double w = 0;
-      for (auto [f, wf] : l.terms)
-        if (f == e.fluent) w = wf;
-      if (w == 0) continue;
-      double old = fluents[e.fluent];
-      double d = numeric_effect(e.kind, old, planner::evaluate(e.value, view)) - old;
-      change += std::isnan(d) ? direction * inf : w * d;  // undefined before: one application
+      double d = form_change(l.terms, e, view);
+      change += std::isnan(d) ? direction * inf : d;  // undefined before: one application
     }
     double gain = direction * change;
     if (gain > best_gain) {
@@ -591,13 +596,10 @@ double RelaxedPlanHeuristic::used_up(std::uint32_t a, std::uint32_t c, const std
   for (const Snap* snap : {&task_.actions[a].start, &task_.actions[a].end})
     for (const auto& g : snap->effects) {
       if (g.condition.kind != Formula::Kind::True) continue;
-      for (const auto& e : g.numeric)
-        for (auto [f, w] : l.terms)
-          if (f == e.fluent) {
-            double old = fluents[f];
-            double d = numeric_effect(e.kind, old, planner::evaluate(e.value, view)) - old;
-            if (!std::isnan(d)) change += w * d;
-          }
+      for (const auto& e : g.numeric) {
+        double d = form_change(l.terms, e, view);
+        if (!std::isnan(d)) change += d;
+      }
     }
   return change < 0 ? -change : 0.0;
 }

@@ -119,10 +119,9 @@ class RelaxedPlanHeuristic {
   double tick_scale_;
   std::size_t atoms_ = 0, facts_ = 0;  // facts = atoms + started(a) + ended(a)
   std::vector<Unit> units_;
-  std::vector<std::vector<std::uint32_t>> units_needing_;  // fact -> units
-  Rows needing_, pres_, adds_;                             // the same, and units' pre and add, as rows
-  std::vector<std::uint32_t> til_units_;                   // units of timed literals
-  std::vector<std::uint32_t> unit_snap_;                   // units_[u].snap
+  Rows needing_, pres_, adds_;            // per fact, the units needing it; units' pre and add
+  std::vector<std::uint32_t> til_units_;  // units of timed literals
+  std::vector<std::uint32_t> unit_snap_;  // units_[u].snap
   std::vector<std::vector<std::uint32_t>> goal_alternatives_;
   // Numeric conditions: fact numeric_base_ + i is numeric_[i].
   std::size_t numeric_base_ = 0;

@@ -117,6 +117,14 @@ bool intersects(const std::vector<std::uint32_t>& a, const std::vector<std::uint
   return false;
 }
 
+// Removes from xs what the sorted ys hold.
+void remove_sorted(std::vector<std::uint32_t>& xs, const std::vector<std::uint32_t>& ys) {
+  if (xs.empty() || ys.empty()) return;
+  xs.erase(std::remove_if(xs.begin(), xs.end(),
+                          [&](std::uint32_t x) { return std::binary_search(ys.begin(), ys.end(), x); }),
+           xs.end());
+}
+
 // Sorted atoms and fluents a step reads or writes.
 struct Footprint {
   std::vector<AtomId> atoms;
@@ -124,16 +132,20 @@ struct Footprint {
   Footprint(const std::vector<AtomId>& a, const std::vector<FluentId>& f) : atoms(a), fluents(f) {}
   bool empty() const { return atoms.empty() && fluents.empty(); }
   void remove(const std::vector<AtomId>& a, const std::vector<FluentId>& f) {
-    auto minus = [](std::vector<std::uint32_t>& xs, const std::vector<std::uint32_t>& ys) {
-      if (xs.empty() || ys.empty()) return;
-      xs.erase(std::remove_if(xs.begin(), xs.end(),
-                              [&](std::uint32_t x) { return std::binary_search(ys.begin(), ys.end(), x); }),
-               xs.end());
-    };
-    minus(atoms, a);
-    minus(fluents, f);
+    remove_sorted(atoms, a);
+    remove_sorted(fluents, f);
   }
 };
+
+// The atoms a condition's conjuncts need true (`pos`) and false (`neg`, if given).
+void conjunct_atoms(const Formula& f, std::vector<AtomId>& pos, std::vector<AtomId>* neg) {
+  std::vector<const Formula*> parts;
+  conjuncts(f, parts);
+  for (const Formula* p : parts) {
+    if (p->kind == Formula::Kind::Atom) pos.push_back(p->atom);
+    if (neg && p->kind == Formula::Kind::NotAtom) neg->push_back(p->atom);
+  }
+}
 
 std::uint64_t mix(std::uint64_t h, std::uint64_t v) {
   h ^= v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
@@ -195,23 +207,12 @@ class Searcher {
         dels.insert(dels.end(), g.del.begin(), g.del.end());
         adds.insert(adds.end(), g.add.begin(), g.add.end());
       }
-      std::vector<const Formula*> stack = {&act.invariant};
-      while (!stack.empty()) {
-        const Formula* f = stack.back();
-        stack.pop_back();
-        if (f->kind == Formula::Kind::Atom) invariant_pos_[a].push_back(f->atom);
-        if (f->kind == Formula::Kind::NotAtom) invariant_neg_[a].push_back(f->atom);
-        if (f->kind == Formula::Kind::And)
-          for (const auto& c : f->children) stack.push_back(&c);
-      }
+      conjunct_atoms(act.invariant, invariant_pos_[a], &invariant_neg_[a]);
       for (auto* v : {&dels, &adds, &invariant_pos_[a], &invariant_neg_[a]}) {
         std::sort(v->begin(), v->end());
         v->erase(std::unique(v->begin(), v->end()), v->end());
       }
-      // Deleted and added again: true after the end.
-      dels.erase(std::remove_if(dels.begin(), dels.end(),
-                                [&](AtomId x) { return std::binary_search(adds.begin(), adds.end(), x); }),
-                 dels.end());
+      remove_sorted(dels, adds);  // deleted and added again: true after the end
     }
     // Atoms a timed literal deletes for good (no action and no timed literal adds them): an action
     // that needs one at its end or over all cannot end at or after that time.
@@ -232,14 +233,7 @@ class Searcher {
       end_needs_.resize(task.actions.size());
       for (std::size_t a = 0; a < task.actions.size(); ++a) {
         if (!task.actions[a].durative) continue;
-        std::vector<const Formula*> stack = {&task.actions[a].end.condition};
-        while (!stack.empty()) {
-          const Formula* f = stack.back();
-          stack.pop_back();
-          if (f->kind == Formula::Kind::Atom) end_needs_[a].push_back(f->atom);
-          if (f->kind == Formula::Kind::And)
-            for (const auto& c : f->children) stack.push_back(&c);
-        }
+        conjunct_atoms(task.actions[a].end.condition, end_needs_[a], nullptr);
         end_needs_[a].insert(end_needs_[a].end(), invariant_pos_[a].begin(), invariant_pos_[a].end());
         auto& needs = end_needs_[a];
         needs.erase(
@@ -622,7 +616,6 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
   }
   if (!schedule(m, rec, fixed_time, start_time)) return std::nullopt;
   if (!open_ends_fit(m, ref)) return std::nullopt;
-  if (ref.kind == StepRecord::Kind::Start && m.open.size() > 1 && ends_deadlock(m, ref.id)) return std::nullopt;
   if (ref.kind == StepRecord::Kind::Start) {
     auto running = std::lower_bound(m.open.begin(), m.open.end(), Running{ref.id, 0, 0, 0, 0, {}});
     running->start_time = rec->time;
@@ -633,6 +626,7 @@ std::optional<Node> Searcher::apply(const Node& n, SnapRef ref) {
       for (auto p : end_needs_[ref.id])
         if (til_deadline_[p] <= end + 1e-9) return std::nullopt;
     }
+    if (m.open.size() > 1 && ends_deadlock(m, ref.id)) return std::nullopt;
   }
   // The state's time is its latest step (scheduling may have moved earlier steps later); the
   // makespan also counts the ends of running actions.
@@ -664,12 +658,6 @@ double Searcher::longest_gap(const Node& m, std::uint32_t from) const {
   return dist.back();
 }
 
-// An open action's end comes after every step that interferes with it, and after the end of every
-// open action whose invariant it would break; it comes at most its longest duration after its
-// start. A new step that a fixed chain of gaps puts too far after that start leaves no completion
-// whatever comes later (required concurrency: a fuse mended by the light of a match must be done
-// before the match burns out), so the node is not generated, as POPF's temporal network rejects
-// it. Only chains from the start count: steps that may still move later are left to the schedule.
 // Whether the running actions can no longer all end. An action whose end breaks another running
 // action's invariant (deletes an atom it needs, adds one it needs false) can end only after that
 // one has ended: the invariant holds until then, and the two ends interfere, so they do not share
@@ -695,6 +683,12 @@ bool Searcher::ends_deadlock(const Node& m, std::uint32_t started) const {
   return false;
 }
 
+// An open action's end comes after every step that interferes with it, and after the end of every
+// open action whose invariant it would break; it comes at most its longest duration after its
+// start. A new step that a fixed chain of gaps puts too far after that start leaves no completion
+// whatever comes later (required concurrency: a fuse mended by the light of a match must be done
+// before the match burns out), so the node is not generated, as POPF's temporal network rejects
+// it. Only chains from the start count: steps that may still move later are left to the schedule.
 bool Searcher::open_ends_fit(const Node& m, SnapRef ref) const {
   if (m.open.empty() || ref.kind == StepRecord::Kind::Til || !m.last) return true;
   const Snap& mine = *m.last->snap;
