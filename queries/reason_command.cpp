@@ -86,10 +86,10 @@ int run_reason(const ReasonOptions& o) {
       if (const auto* rel = engine.relation(r.name)) tuples += rel->size();
     const auto& s = engine.stats();
     std::string split = o.jobs > 1 ? fmt::format(", {} rule runs split between {} threads", s.split_runs, o.jobs) : "";
-    std::cerr << fmt::format("restock: loaded in {:.3f} s, evaluated in {:.3f} s ({} strata, {} rounds{}), {} tuples\n",
-                             std::chrono::duration<double>(t1 - t0).count(),
-                             std::chrono::duration<double>(t2 - t1).count(), s.strata_evaluated, s.iterations, split,
-                             tuples);
+    std::cerr << fmt::format(
+        "restock: loaded in {:.3f} s, evaluated in {:.3f} s ({} strata, {} rounds{}, {} seals), {} tuples\n",
+        std::chrono::duration<double>(t1 - t0).count(), std::chrono::duration<double>(t2 - t1).count(),
+        s.strata_evaluated, s.iterations, split, s.seals, tuples);
   }
   return status;
 }

@@ -517,6 +517,10 @@ struct Engine::Impl {
   bool is_own(const Stratum& s, std::uint32_t r) const;
   void run_constant_rules(StratumState& st);
   void run_semi_naive(StratumState& st);
+  /// Seals relation r's ids below its end when due (Relation::seal) as far as no reader depends on them:
+  /// ids below a stratum's watermark or the change list's mark stay put. Only without heights
+  /// (they are by id).
+  void seal(std::uint32_t r);
   void remove_unsupported(std::size_t index, std::map<std::uint32_t, std::vector<TupleId>>& gained);
   void derive_from_lost(StratumState& st, std::map<std::uint32_t, std::vector<TupleId>>& lost);
   void recompute_stratum(std::size_t index);
@@ -940,8 +944,12 @@ void Engine::Impl::run_semi_naive(StratumState& st) {
     }
     if (!news) break;
     // No walk is under way between rounds: indexes whose new tuples outgrew the packed ones are
-    // packed again here.
-    for (std::uint32_t r : analysis.strata[index].relations) rels[r].data->settle_indexes();
+    // packed again here, and the first evaluation seals what the rounds so far derived (the
+    // stratum's own watermarks keep the delta).
+    for (std::uint32_t r : analysis.strata[index].relations) {
+      if (!st.done_once) seal(r);
+      rels[r].data->settle_indexes();
+    }
     ++stats.iterations;
     if (profile) ++profile->strata[index].iterations;
     for (auto& rv : st.rules) {
@@ -993,6 +1001,19 @@ void Engine::Impl::run_semi_naive(StratumState& st) {
     }
     for (auto& [r, w] : st.positive_reads) w.seen = window[r].hi;
   }
+}
+
+void Engine::Impl::seal(std::uint32_t r) {
+  if (heights) return;
+  RelationState& rs = rels[r];
+  TupleId limit = rs.data->id_end();
+  if (rs.mark_end > 0) limit = std::min(limit, rs.mark_end);
+  for (const StratumState& reader : strata)
+    for (const auto* reads : {&reader.positive_reads, &reader.other_reads})
+      if (auto it = reads->find(r); it != reads->end() && it->second.seen > 0) limit = std::min(limit, it->second.seen);
+  if (!rs.data->seal_due(limit)) return;
+  rs.data->seal(limit);
+  ++stats.seals;
 }
 
 bool Engine::Impl::supported(std::size_t stratum, std::uint32_t r, const Value* t, std::uint32_t limit,

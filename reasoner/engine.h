@@ -42,6 +42,7 @@ struct EvaluationStats {
   std::size_t strata_recomputed = 0;  // of those, evaluated from scratch
   std::size_t iterations = 0;         // semi-naive rounds
   std::size_t split_runs = 0;         // rule runs whose delta was split between threads (set_jobs)
+  std::size_t seals = 0;              // seals of relations' tuples (Relation::seal; without heights)
   std::size_t checked = 0;            // derived tuples whose support was checked after a removal
   std::size_t removed = 0;            // of those, removed for lack of support below them
   std::size_t revived = 0;            // of those, back with another derivation

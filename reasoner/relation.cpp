@@ -1,6 +1,7 @@
 #include "reasoner/relation.h"
 
 #include <algorithm>
+#include <cstring>
 
 namespace restock::reasoner {
 
@@ -24,6 +25,15 @@ inline void put_id(std::vector<TupleId>& table, std::size_t pos, TupleId id) {
   const std::size_t mask = table.size() - 1;
   while (table[pos & mask] != kNoTuple) ++pos;
   table[pos & mask] = id;
+}
+
+// jemalloc's, when the program is linked with it (the restock binary is): it keeps freed pages for
+// seconds before giving them back, so a seal's buffers, freed, would stay resident.
+extern "C" int mallctl(const char* name, void* old, std::size_t* old_size, void* value, std::size_t size)
+    __attribute__((weak));
+
+void give_back_freed_pages() {
+  if (mallctl) mallctl("arena.4096.purge", nullptr, nullptr, nullptr, 0);  // 4096: every arena
 }
 
 }  // namespace
@@ -71,11 +81,22 @@ bool Relation::same_tuple(const Value* a, const Value* b) const {
 TupleId Relation::find(const Value* values) const { return find_visible(values, kLive); }
 
 TupleId Relation::find_visible(const Value* values, std::uint32_t from, TupleId id_limit) const {
-  if (set_.empty()) return kNoTuple;
+  if (set_.empty() && sealed_ == 0) return kNoTuple;
   return find_hashed(values, hash_tuple(values), from, id_limit);
 }
 
+TupleId Relation::find_sealed(const Value* values, std::uint64_t hash, std::uint32_t from, TupleId id_limit) const {
+  if (sealed_ == 0) return kNoTuple;
+  const TupleId* bucket = bucket_of(hash);
+  const TupleId end = std::min(bucket[1], id_limit);
+  for (TupleId id = bucket[0]; id < end; ++id)
+    if (same_tuple(tuple(id), values) && visible(id, from)) return id;
+  return kNoTuple;
+}
+
 TupleId Relation::find_hashed(const Value* values, std::uint64_t hash, std::uint32_t from, TupleId id_limit) const {
+  const TupleId sealed = find_sealed(values, hash, from, id_limit);
+  if (sealed != kNoTuple || set_.empty()) return sealed;
   std::size_t mask = set_.size() - 1;
   std::size_t pos = hash & mask;
   while (true) {
@@ -108,8 +129,9 @@ Value* Relation::append(const Value* values) {
   return slot;
 }
 
-void Relation::grow_set() {
-  std::size_t capacity = set_.empty() ? 16 : set_.size() * 2;
+void Relation::grow_set() { fill_set(set_.empty() ? 16 : set_.size() * 2); }
+
+void Relation::fill_set(std::size_t capacity) {
   // The new table is filled from the tuples, not from the old one: freeing that first keeps the
   // two off the peak together.
   std::vector<TupleId>().swap(set_);
@@ -118,7 +140,7 @@ void Relation::grow_set() {
   // Tuples are read in id order; their slots are prefetched a group ahead of the writes.
   constexpr TupleId kAhead = 16;
   std::size_t positions[kAhead];
-  for (TupleId start = 0; start < size_; start += kAhead) {
+  for (TupleId start = sealed_; start < size_; start += kAhead) {
     const TupleId count = std::min(kAhead, size_ - start);
     for (TupleId i = 0; i < count; ++i) {
       positions[i] = hash_tuple(tuple(start + i)) & mask;
@@ -130,8 +152,150 @@ void Relation::grow_set() {
 }
 
 void Relation::reserve_set(std::size_t tuples) {
-  // Keep the load factor under 3/4.
-  while (tuples * 4 > set_.size() * 3) grow_set();
+  // Keep the load factor under 3/4; the set holds the tuples after the sealed prefix.
+  const std::size_t held = tuples - sealed_;
+  if (set_.empty() || held * 4 > set_.size() * 3) {
+    std::size_t capacity = std::max<std::size_t>(16, set_.size());
+    while (held * 4 > capacity * 3) capacity *= 2;
+    fill_set(capacity);
+  }
+}
+
+void Relation::move_up(TupleId lo, TupleId hi, TupleId by) {
+  // From the top down, in runs that cross no chunk boundary on either side.
+  while (hi > lo) {
+    const TupleId src_chunk = (hi - 1) & ~kChunkMask, dst_chunk = (hi - 1 + by) & ~kChunkMask;
+    const TupleId begin = std::max({lo, src_chunk, dst_chunk > by ? dst_chunk - by : 0});
+    std::memmove(slot_of(begin + by), tuple(begin), static_cast<std::size_t>(hi - begin) * width_ * sizeof(Value));
+    hi = begin;
+  }
+}
+
+void Relation::write_at(TupleId id, const Value* values, TupleId count) {
+  while (count > 0) {
+    const TupleId run = std::min(count, kChunkMask + 1 - (id & kChunkMask));
+    std::memcpy(slot_of(id), values, static_cast<std::size_t>(run) * width_ * sizeof(Value));
+    id += run;
+    values += static_cast<std::size_t>(run) * width_;
+    count -= run;
+  }
+}
+
+bool Relation::seal_due(TupleId limit) const {
+  limit = std::min(limit, size_);
+  if (limit <= sealed_ || !death_.empty() || filter_ || room_end_ != 0) return false;
+  // A seal takes the place of a growth of the set: it is due when the set could not take as many
+  // tuples again as the last round added (those from `limit` on), the tuples to seal are many
+  // against the prefix, and those that stay in the set are few against what is sealed (when rounds
+  // derive as much as is stored, the set must hold the next round's tuples anyway).
+  const TupleId added = limit - sealed_, tail = size_ - limit;
+  const bool full = (static_cast<std::size_t>(size_ - sealed_) + tail) * 4 > set_.size() * 3;
+  return full && added >= std::max(kMinSeal, sealed_ / kSealRatio) && tail <= limit / kSealRatio;
+}
+
+void Relation::seal(TupleId limit) {
+  limit = std::min(limit, size_);
+  if (limit <= sealed_) return;
+  const TupleId added = limit - sealed_;
+  // The set is filled again from `limit` on afterwards: freeing it first keeps it off the peak.
+  std::vector<TupleId>().swap(set_);
+  // Four to eight tuples per bucket; within a bucket, any order.
+  std::uint32_t bits = 1;
+  while ((std::size_t{8} << bits) < limit) ++bits;
+  const std::uint32_t shift = 64 - bits;
+  if (added >= sealed_)
+    buckets_ = group_in_place(limit, shift);
+  else
+    merge_sealed(limit, shift);
+  sealed_ = limit;
+  bucket_shift_ = shift;
+  give_back_freed_pages();
+  // Room for the tuples up to the next seal at once: the set is not grown again and again.
+  reserve_set(std::max<std::size_t>(size_, sealed_ + sealed_ / kSealRatio));
+  for (auto& ix : indexes_)
+    if (ix->built_) pack_index(*ix);
+}
+
+void Relation::merge_sealed(TupleId limit, std::uint32_t shift) {
+  const TupleId added = limit - sealed_;
+  const std::size_t buckets = std::size_t{1} << (64 - shift);
+  auto bucket = [&](const Value* t) { return static_cast<std::size_t>(hash_tuple(t) >> shift); };
+  // old[b]: where the sealed tuples of bucket b begin (one more entry at the end). With more
+  // buckets than before, each old bucket's tuples are first grouped by their new bucket, in place.
+  std::vector<TupleId> old(buckets + 1, 0);
+  if (sealed_ > 0 && shift == bucket_shift_) {
+    old.swap(buckets_);
+  } else if (sealed_ > 0) {
+    std::vector<std::pair<std::size_t, TupleId>> keys;
+    std::vector<Value> grouped;
+    for (std::size_t ob = 0; ob + 1 < buckets_.size(); ++ob) {
+      const TupleId begin = buckets_[ob], end = buckets_[ob + 1];
+      keys.clear();
+      for (TupleId id = begin; id < end; ++id) keys.emplace_back(bucket(tuple(id)), id);
+      std::sort(keys.begin(), keys.end());
+      grouped.resize(static_cast<std::size_t>(end - begin) * width_);
+      for (std::size_t k = 0; k < keys.size(); ++k) {
+        std::copy_n(tuple(keys[k].second), width_, grouped.data() + k * width_);
+        ++old[keys[k].first + 1];
+      }
+      write_at(begin, grouped.data(), end - begin);
+    }
+    std::vector<TupleId>().swap(buckets_);
+    for (std::size_t b = 0; b < buckets; ++b) old[b + 1] += old[b];
+  }
+  // The new tuples grouped by bucket (a counting sort), copied out: fresh[b] is where bucket b's
+  // begin among them. Counted at their bucket's end, then placed from the last down.
+  std::vector<TupleId> fresh(buckets + 1, 0);
+  std::vector<Value> copied(static_cast<std::size_t>(added) * width_);
+  for (TupleId id = sealed_; id < limit; ++id) ++fresh[bucket(tuple(id))];
+  for (std::size_t b = 1; b < buckets; ++b) fresh[b] += fresh[b - 1];
+  fresh[buckets] = added;
+  for (TupleId id = limit; id-- > sealed_;)
+    std::copy_n(tuple(id), width_, copied.data() + static_cast<std::size_t>(--fresh[bucket(tuple(id))]) * width_);
+  // From the top bucket down: the sealed tuples of bucket b move up by the new tuples of the
+  // buckets below it, then bucket b's new ones follow them. A run of buckets without new tuples
+  // moves at once; below the first bucket with a new tuple, nothing moves.
+  TupleId run_end = sealed_, run_up = added;
+  for (std::size_t b = buckets; b-- > 0 && run_up > 0;) {
+    if (fresh[b + 1] == fresh[b]) continue;
+    move_up(old[b + 1], run_end, run_up);
+    write_at(old[b + 1] + fresh[b], copied.data() + static_cast<std::size_t>(fresh[b]) * width_,
+             fresh[b + 1] - fresh[b]);
+    run_end = old[b + 1];
+    run_up = fresh[b];
+  }
+  for (std::size_t b = 0; b <= buckets; ++b) old[b] += fresh[b];
+  buckets_.swap(old);
+}
+
+std::vector<TupleId> Relation::group_in_place(TupleId limit, std::uint32_t shift) {
+  // An American flag sort: bucket b fills [dir[b], dir[b + 1]); next[b] is its first place not
+  // yet filled. A tuple out of place is carried to its bucket's next place, whose tuple is carried
+  // on in turn, until one belongs where the first was taken.
+  const std::size_t buckets = std::size_t{1} << (64 - shift);
+  auto bucket = [&](const Value* t) { return static_cast<std::size_t>(hash_tuple(t) >> shift); };
+  std::vector<TupleId> dir(buckets + 1, 0);
+  for (TupleId id = 0; id < limit; ++id) ++dir[bucket(tuple(id)) + 1];
+  for (std::size_t b = 0; b < buckets; ++b) dir[b + 1] += dir[b];
+  std::vector<TupleId> next(dir.begin(), dir.end() - 1);
+  for (std::size_t b = 0; b < buckets; ++b) {
+    while (next[b] < dir[b + 1]) {
+      const TupleId id = next[b];
+      std::size_t to = bucket(tuple(id));
+      if (to == b) {
+        ++next[b];
+        continue;
+      }
+      Value* carried = slot_of(id);  // its place holds what is carried, swapped on at each step
+      while (to != b) {
+        Value* dest = slot_of(next[to]++);
+        for (std::uint32_t i = 0; i < width_; ++i) std::swap(carried[i], dest[i]);
+        to = bucket(carried);
+      }
+      ++next[b];
+    }
+  }
+  return dir;
 }
 
 bool Relation::insert(const Value* values, TupleId* id_out) {
@@ -139,35 +303,55 @@ bool Relation::insert(const Value* values, TupleId* id_out) {
   return insert_hashed(values, hash_tuple(values), id_out);
 }
 
-void Relation::prefetch_group(const Value* group, std::size_t count, std::uint64_t* hashes) const {
-  // Each tuple's first slot, then the stored tuple that slot names: the accesses of a group
-  // overlap instead of queueing.
+void Relation::request_slots(const Value* group, std::size_t count, std::uint64_t* hashes) const {
   const std::size_t mask = set_.size() - 1;
   for (std::size_t i = 0; i < count; ++i) {
     hashes[i] = hash_tuple(group + i * arity_);
-    __builtin_prefetch(&set_[hashes[i] & mask]);
+    if (!set_.empty()) __builtin_prefetch(&set_[hashes[i] & mask]);
+    if (sealed_ > 0) __builtin_prefetch(bucket_of(hashes[i]));
   }
+}
+
+void Relation::request_tuples(std::size_t count, const std::uint64_t* hashes) const {
+  const std::size_t mask = set_.size() - 1;
   for (std::size_t i = 0; i < count; ++i) {
+    if (sealed_ > 0) {
+      const TupleId* bucket = bucket_of(hashes[i]);
+      if (bucket[0] < bucket[1]) __builtin_prefetch(tuple(bucket[0]));
+    }
+    if (set_.empty()) continue;
     // Relaxed: during a concurrent round other threads may claim slots (find_hashed reads again).
     TupleId id = __atomic_load_n(&set_[hashes[i] & mask], __ATOMIC_RELAXED);
     if (id != kNoTuple) __builtin_prefetch(tuple(id));
   }
 }
 
+template <typename Each>
+void Relation::for_batch(const Value* tuples, std::size_t n, Each each) const {
+  // A pipeline of groups: while group g is looked up, the tuples of group g + 1 and the slots of
+  // group g + 2 are on their way, so each access has a whole group's work to arrive in.
+  const std::size_t groups = (n + kGroup - 1) / kGroup;
+  std::uint64_t hashes[3][kGroup];
+  auto count = [&](std::size_t g) { return std::min(kGroup, n - g * kGroup); };
+  auto group = [&](std::size_t g) { return tuples + g * kGroup * arity_; };
+  for (std::size_t g = 0; g < std::min<std::size_t>(groups, 2); ++g) request_slots(group(g), count(g), hashes[g]);
+  if (groups > 0) request_tuples(count(0), hashes[0]);
+  for (std::size_t g = 0; g < groups; ++g) {
+    if (g + 2 < groups) request_slots(group(g + 2), count(g + 2), hashes[(g + 2) % 3]);
+    if (g + 1 < groups) request_tuples(count(g + 1), hashes[(g + 1) % 3]);
+    const Value* first = group(g);
+    for (std::size_t i = 0; i < count(g); ++i) each(g * kGroup + i, first + i * arity_, hashes[g % 3][i]);
+  }
+}
+
 std::size_t Relation::insert_batch(const Value* tuples, std::size_t n, bool* fresh) {
   reserve_set(static_cast<std::size_t>(size_) + n);
-  std::uint64_t hashes[kGroup];
   std::size_t added = 0;
-  for (std::size_t start = 0; start < n; start += kGroup) {
-    const std::size_t count = std::min(kGroup, n - start);
-    const Value* group = tuples + start * arity_;
-    prefetch_group(group, count, hashes);
-    for (std::size_t i = 0; i < count; ++i) {
-      bool is_new = insert_hashed(group + i * arity_, hashes[i], nullptr);
-      if (fresh) fresh[start + i] = is_new;
-      added += is_new;
-    }
-  }
+  for_batch(tuples, n, [&](std::size_t i, const Value* t, std::uint64_t hash) {
+    bool is_new = insert_hashed(t, hash, nullptr);
+    if (fresh) fresh[i] = is_new;
+    added += is_new;
+  });
   return added;
 }
 
@@ -191,7 +375,7 @@ void Relation::grow_concurrent() {
 
 void Relation::reserve_room() {
   // All the set has room for, under its load limit: storage for it is reserved, not touched.
-  room_end_ = static_cast<TupleId>(std::min<std::size_t>(set_.size() / 4 * 3, kNoTuple - 1));
+  room_end_ = static_cast<TupleId>(std::min<std::size_t>(sealed_ + set_.size() / 4 * 3, kNoTuple - 1));
   const std::size_t chunks = (static_cast<std::size_t>(room_end_) + kChunkMask) >> kChunkBits;
   while (chunks_.size() < chunks) chunks_.emplace_back(new Value[static_cast<std::size_t>(width_) << kChunkBits]);
   if (!death_.empty() && death_.size() < (chunks_.size() << kChunkBits))
@@ -200,8 +384,10 @@ void Relation::reserve_room() {
 
 Relation::Added Relation::insert_concurrent(const Value* values, IdBlock& block) {
   constexpr TupleId kBlock = 256;
+  const std::uint64_t hash = hash_tuple(values);
+  if (find_sealed(values, hash, kLive, kNoTuple) != kNoTuple) return Added::Present;
   const std::size_t mask = set_.size() - 1;
-  std::size_t pos = hash_tuple(values) & mask;
+  std::size_t pos = hash & mask;
   while (true) {
     TupleId id = __atomic_load_n(&set_[pos], __ATOMIC_ACQUIRE);
     if (id == kNoTuple) {
@@ -271,21 +457,19 @@ void Relation::close_concurrent(const std::vector<IdBlock>& blocks, std::vector<
 }
 
 void Relation::find_batch(const Value* tuples, std::size_t n, TupleId* ids) const {
-  if (set_.empty()) {
+  if (set_.empty() && sealed_ == 0) {
     std::fill(ids, ids + n, kNoTuple);
     return;
   }
-  std::uint64_t hashes[kGroup];
-  for (std::size_t start = 0; start < n; start += kGroup) {
-    const std::size_t count = std::min(kGroup, n - start);
-    const Value* group = tuples + start * arity_;
-    prefetch_group(group, count, hashes);
-    for (std::size_t i = 0; i < count; ++i)
-      ids[start + i] = find_hashed(group + i * arity_, hashes[i], kLive, kNoTuple);
-  }
+  for_batch(tuples, n,
+            [&](std::size_t i, const Value* t, std::uint64_t hash) { ids[i] = find_hashed(t, hash, kLive, kNoTuple); });
 }
 
 bool Relation::insert_hashed(const Value* values, std::uint64_t hash, TupleId* id_out) {
+  if (const TupleId sealed = find_sealed(values, hash, kLive, kNoTuple); sealed != kNoTuple) {
+    if (id_out) *id_out = sealed;
+    return false;
+  }
   std::size_t mask = set_.size() - 1;
   std::size_t pos = hash & mask;
   while (true) {
@@ -500,6 +684,9 @@ void Relation::swap_contents(Relation& other) {
   death_.swap(other.death_);
   removed_.swap(other.removed_);
   set_.swap(other.set_);
+  std::swap(sealed_, other.sealed_);
+  buckets_.swap(other.buckets_);
+  std::swap(bucket_shift_, other.bucket_shift_);
   indexes_.swap(other.indexes_);
 }
 
@@ -520,6 +707,8 @@ void Relation::clear() {
   chunks_.clear();
   set_.clear();
   set_.shrink_to_fit();
+  sealed_ = 0;
+  std::vector<TupleId>().swap(buckets_);
   for (auto& ix : indexes_) {
     ix->slots_.clear();
     ix->slots_.shrink_to_fit();
@@ -536,7 +725,7 @@ void Relation::clear() {
 
 std::size_t Relation::memory_bytes() const {
   std::size_t bytes = chunks_.size() * (static_cast<std::size_t>(width_) << kChunkBits) * sizeof(Value);
-  bytes += set_.capacity() * sizeof(TupleId) + death_.capacity() * sizeof(std::uint32_t);
+  bytes += (set_.capacity() + buckets_.capacity()) * sizeof(TupleId) + death_.capacity() * sizeof(std::uint32_t);
   bytes += removed_.capacity() * sizeof(TupleId);
   for (const auto& ix : indexes_)
     bytes += (ix->slots_.capacity() + ix->next_.capacity() + ix->packed_.capacity() + ix->group_start_.capacity() +

@@ -1,6 +1,11 @@
 // Tuple storage of one relation: append-only chunks of fixed-width tuples with dense ids, a hash
 // set over whole tuples for deduplication, and hash indexes over column subsets for joins.
 //
+// A prefix of the ids can be sealed (seal()): its tuples are then ordered by their hash and found
+// through a directory of hash buckets (an id range per bucket) instead of the set, so they are
+// stored once, with no slots to spare. Only the tuples after the sealed prefix are in the set; a
+// seal merges them into the prefix, which permutes the ids below its limit.
+//
 // Ids grow in insertion order, so the tuples that one round of semi-naive evaluation added are an
 // id range: delta relations are ranges, never copies. Index chains are kept newest-first, so a
 // lookup restricted to an id range skips what is too new and stops at what is too old.
@@ -179,6 +184,23 @@ class Relation {
   /// Drops the removed tuples: renumbers ids (the old id of each kept tuple, in order, goes to
   /// `kept` if given), rebuilds the set and the indexes, empties the log. Increments generation().
   void compact(std::vector<TupleId>* kept = nullptr);
+  /// Seals the ids below `limit` (see the top of this file): the ids below it are permuted among
+  /// themselves (the tuples below it stay the same set), the ids from `limit` on keep theirs,
+  /// built indexes are packed again. Not while a tuple is removed (the removal log and the marks
+  /// are by id), nor with an insert filter. Invalidates walks and ids below `limit`; generation()
+  /// stays.
+  void seal(TupleId limit);
+  /// Whether a seal up to `limit` is allowed and pays, in place of a growth of the set: the set
+  /// could not take as many tuples again as there are from `limit` on (a round's worth when
+  /// `limit` is where the last round began), the tuples to seal are at least kMinSeal and
+  /// 1/kSealRatio of the prefix, and those from `limit` on at most 1/kSealRatio of the tuples
+  /// below it.
+  bool seal_due(TupleId limit) const;
+  /// One past the sealed prefix.
+  TupleId sealed_end() const { return sealed_; }
+  static constexpr TupleId kMinSeal = 4096;
+  static constexpr TupleId kSealRatio = 8;
+
   /// Exchanges the tuples (and indexes, removal log) with `other`, which must have the same arity
   /// and the same indexes declared in the same order; generation() stays with each object.
   void swap_contents(Relation& other);
@@ -235,8 +257,30 @@ class Relation {
 
   static constexpr std::size_t kGroup = 32;  // tuples whose accesses a batch overlaps
   std::uint64_t hash_tuple(const Value* v) const;
-  void prefetch_group(const Value* group, std::size_t count, std::uint64_t* hashes) const;
+  /// A batch's first step for a group: each tuple's hash; its set slot and its bucket of the
+  /// sealed prefix are requested. The second: the tuples these name (the slot's, the bucket's
+  /// first) are requested.
+  void request_slots(const Value* group, std::size_t count, std::uint64_t* hashes) const;
+  void request_tuples(std::size_t count, const std::uint64_t* hashes) const;
+  /// Calls each(i, tuple i, its hash) for the n tuples in order, their accesses requested ahead.
+  template <typename Each>
+  void for_batch(const Value* tuples, std::size_t n, Each each) const;
   TupleId find_hashed(const Value* values, std::uint64_t hash, std::uint32_t from, TupleId id_limit) const;
+  /// find_hashed() in the sealed prefix only.
+  TupleId find_sealed(const Value* values, std::uint64_t hash, std::uint32_t from, TupleId id_limit) const;
+  /// The first entry of the directory's bucket of `hash`.
+  const TupleId* bucket_of(std::uint64_t hash) const { return &buckets_[hash >> bucket_shift_]; }
+  /// seal()'s two ways: the tuples [sealed_, limit) merged into the prefix by bucket (shift: see
+  /// bucket_shift_), through a copy of them; or the whole of [0, limit) grouped by bucket in place
+  /// (returns the directory), when the prefix is the smaller part.
+  void merge_sealed(TupleId limit, std::uint32_t shift);
+  std::vector<TupleId> group_in_place(TupleId limit, std::uint32_t shift);
+  /// Moves the tuples [lo, hi) to [lo + by, hi + by) (the ranges may overlap).
+  void move_up(TupleId lo, TupleId hi, TupleId by);
+  /// Writes `count` tuples stored one after another at ids from `id` on.
+  void write_at(TupleId id, const Value* values, TupleId count);
+  /// A new set of `capacity` slots (a power of two), filled from the ids after the sealed prefix.
+  void fill_set(std::size_t capacity);
   bool insert_hashed(const Value* values, std::uint64_t hash, TupleId* id_out);
   void reserve_set(std::size_t tuples);
   void build_index(ColumnIndex& ix) const;
@@ -267,7 +311,12 @@ class Relation {
   std::vector<std::unique_ptr<Value[]>> chunks_;
   std::vector<std::uint32_t> death_;  // per id: its position in removed_, or kLive; empty: none removed
   std::vector<TupleId> removed_;
-  std::vector<TupleId> set_;  // open addressing over whole tuples; kNoTuple = empty
+  std::vector<TupleId> set_;  // open addressing over the tuples after the sealed prefix; kNoTuple = empty
+  // The sealed prefix [0, sealed_): ordered by the hash's high bits; bucket b (the hash's top
+  // 64 - bucket_shift_ bits) holds the ids [buckets_[b], buckets_[b + 1]).
+  TupleId sealed_ = 0;
+  std::vector<TupleId> buckets_;
+  std::uint32_t bucket_shift_ = 63;
   std::vector<std::unique_ptr<ColumnIndex>> indexes_;
   std::uint64_t generation_ = 0;
   std::unique_ptr<InsertFilter> filter_;

@@ -1194,6 +1194,48 @@ TEST(EngineTest, TwoThreadsDeriveWhatOneDoesAndRetractionsStayRight) {
   }
 }
 
+TEST(EngineTest, SealedRelationsHoldWhatOthersDoAndTakeUpdates) {
+  // Without heights, relations are sealed between rounds (Relation::seal): ids below a round's
+  // delta are permuted, the index over path's second column (hop's delta joins it) is packed again. Every relation must
+  // equal the one of an engine with heights (which never seals), also after updates. A long chain
+  // with a few shortcuts: many rounds, each small against what is stored.
+  std::mt19937 rng(4);
+  std::string text =
+      ".decl edge(x: number, y: number)\n"
+      ".decl path(x: number, y: number)\n"
+      ".decl hop(x: number, y: number)\n"
+      ".decl out_degree(x: number, n: number)\n"
+      ".decl one_way(x: number, y: number)\n"
+      "path(x, y) :- edge(x, y).\n"
+      "path(x, y) :- path(x, z), hop(z, y).\n"
+      "hop(x, y) :- edge(x, y).\n"
+      "hop(x, y) :- path(x, y), y < x + 3.\n"
+      "out_degree(x, n) :- path(x, _), n = count : { path(x, _) }.\n"
+      "one_way(x, y) :- path(x, y), !edge(x, y), !path(y, x).\n";
+  for (int i = 0; i < 300; ++i) text += "edge(" + std::to_string(i) + ", " + std::to_string(i + 1) + ").\n";
+  for (int i = 0; i < 20; ++i) {
+    int from = static_cast<int>(rng() % 300);
+    text += "edge(" + std::to_string(from) + ", " + std::to_string(from + 1 + static_cast<int>(rng() % 5)) + ").\n";
+  }
+  text += "edge(200, 40).\n";  // a cycle
+  Engine sealing, plain;
+  sealing.set_heights(false);
+  load(sealing, text);
+  load(plain, text);
+  EXPECT_GT(sealing.stats().seals, 1u);
+  EXPECT_EQ(plain.stats().seals, 0u);
+  ASSERT_GT(rows(plain, "path").size(), 20000u);
+  const char* relations[] = {"edge", "path", "hop", "out_degree", "one_way"};
+  for (const char* r : relations) EXPECT_EQ(rows(sealing, r), rows(plain, r)) << r;
+  for (Engine* e : {&sealing, &plain}) {
+    ASSERT_TRUE(e->add_fact("edge(1000, 1001)"));
+    ASSERT_TRUE(e->add_fact("edge(1001, 3)"));
+    ASSERT_TRUE(e->retract_fact("edge(290, 291)"));
+    ASSERT_TRUE(e->evaluate());
+  }
+  for (const char* r : relations) EXPECT_EQ(rows(sealing, r), rows(plain, r)) << r;
+}
+
 TEST(EngineTest, PendingRetractionOfADerivedRelationsInputFactDoesNotHideOtherTuples) {
   Engine e;
   load(e, std::string(kTc) + "edge(1, 2). edge(2, 3).\n");

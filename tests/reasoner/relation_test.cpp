@@ -1,5 +1,6 @@
 // Unit tests of tuple storage: insertion, deduplication, dense ids, indexes walked newest first
-// (packed and linked parts), clear and filter, removal with tombstones and the removal log, revival, compaction.
+// (packed and linked parts), clear and filter, removal with tombstones and the removal log, revival, compaction,
+// sealing a prefix of the ids.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -612,6 +613,162 @@ TEST(RelationTest, ConcurrentInsertionFromThreadsLeavesDenseIdsAndFindsEveryTupl
   TupleId id;
   ASSERT_TRUE(r.insert(fresh, &id));
   EXPECT_EQ(id, before + total);
+}
+
+// Every stored tuple, by id.
+std::vector<std::vector<Value>> all_tuples(const Relation& r) {
+  std::vector<std::vector<Value>> out;
+  for (TupleId id = 0; id < r.id_end(); ++id) out.push_back(tuple_of(r, id));
+  return out;
+}
+
+TEST(RelationTest, SealingPermutesOnlyTheIdsBelowItsLimitAndFindsEveryTuple) {
+  Relation r("r", 3);
+  const std::uint32_t ix = r.index_for({1});
+  std::mt19937 rng(11);
+  std::set<std::vector<Value>> model;
+  auto add = [&](int n) {
+    for (int i = 0; i < n; ++i) {
+      std::vector<Value> t = {static_cast<Value>(rng() % 50), static_cast<Value>(rng() % 300),
+                              static_cast<Value>(rng() % 20)};
+      EXPECT_EQ(r.insert(t.data()), model.insert(t).second);
+    }
+  };
+  add(20000);
+  ASSERT_NE(r.lookup(ix, std::vector<Value>{7}.data()), kNoTuple);  // the index is built
+  const TupleId n = r.id_end();
+  // Too few tuples to seal, too many left after them, or room in the set: not due.
+  EXPECT_FALSE(r.seal_due(Relation::kMinSeal - 1));
+  EXPECT_FALSE(r.seal_due(15000));
+  EXPECT_FALSE(r.seal_due(18000));  // 20,000 tuples in 32,768 slots: room for 2,000 more
+  auto before = all_tuples(r);
+  r.seal(18000);  // the tuples grouped in place
+  EXPECT_EQ(r.sealed_end(), 18000u);
+  EXPECT_EQ(r.id_end(), n);
+  auto after = all_tuples(r);
+  // Below the limit the same tuples in another order; from it on, the same ids.
+  EXPECT_NE(std::vector(after.begin(), after.begin() + 18000), std::vector(before.begin(), before.begin() + 18000));
+  EXPECT_EQ(std::set(after.begin(), after.begin() + 18000), std::set(before.begin(), before.begin() + 18000));
+  EXPECT_EQ(std::vector(after.begin() + 18000, after.end()), std::vector(before.begin() + 18000, before.end()));
+  EXPECT_FALSE(r.seal_due(18000 + 100));  // an eighth of the prefix is needed to seal again
+
+  auto check = [&]() {
+    ASSERT_EQ(r.size(), model.size());
+    for (TupleId id = 0; id < r.id_end(); ++id) {
+      auto t = tuple_of(r, id);
+      ASSERT_EQ(r.find(t.data()), id);
+      TupleId found = kNoTuple;
+      EXPECT_FALSE(r.insert(t.data(), &found));
+      EXPECT_EQ(found, id);
+    }
+    std::vector<TupleId> ids(r.id_end());
+    std::vector<Value> flat;
+    for (TupleId id = 0; id < r.id_end(); ++id) flat.insert(flat.end(), r.tuple(id), r.tuple(id) + 3);
+    r.find_batch(flat.data(), r.id_end(), ids.data());
+    for (TupleId id = 0; id < r.id_end(); ++id) ASSERT_EQ(ids[id], id);
+    for (Value a = 0; a < 60; a += 7) {
+      std::vector<Value> absent = {a, 301, 0};
+      EXPECT_EQ(r.find(absent.data()), kNoTuple);
+    }
+    for (Value key = 0; key < 300; key += 13) {
+      std::set<TupleId> listed;
+      for (TupleId id : chain(r, ix, {key})) {
+        EXPECT_EQ(r.tuple(id)[1], key);
+        listed.insert(id);
+      }
+      std::size_t expected = 0;
+      for (const auto& t : model) expected += t[1] == key;
+      EXPECT_EQ(listed.size(), expected) << key;
+    }
+  };
+  check();
+  // Fewer tuples than the prefix are merged into it: with as many buckets as before, then with
+  // more (the prefix regrouped first), then more than the prefix, grouped in place.
+  for (int more : {5000, 12000, 60000}) {
+    add(more);
+    r.seal(r.id_end());
+    EXPECT_EQ(r.sealed_end(), r.id_end());
+    check();
+  }
+  // Removal after sealing: the sealed tuple is no longer found, a new copy of it is; no seal
+  // while a tuple is removed (the marks are by id).
+  auto t = tuple_of(r, 5);
+  r.remove(5);
+  model.erase(t);
+  EXPECT_EQ(r.find(t.data()), kNoTuple);
+  EXPECT_EQ(r.find_visible(t.data(), 0), 5u);
+  TupleId again;
+  ASSERT_TRUE(r.insert(t.data(), &again));
+  model.insert(t);
+  EXPECT_EQ(r.find(t.data()), again);
+  add(10000);
+  EXPECT_FALSE(r.seal_due(r.id_end()));
+  r.compact();
+  EXPECT_EQ(r.sealed_end(), 0u);
+  check();
+  r.seal(r.id_end());
+  check();
+}
+
+TEST(RelationTest, ASealIsDueWhenTheSetCouldNotTakeAnotherRound) {
+  Relation r("r", 1);
+  for (Value i = 0; i < 24000; ++i) r.insert(&i);  // 32,768 slots: room for 576 more
+  EXPECT_TRUE(r.seal_due(23000));                  // a round of 1,000 would not fit
+  EXPECT_FALSE(r.seal_due(24000));                 // a round of none would
+  EXPECT_FALSE(r.seal_due(20000));                 // 4,000 left in the set: more than an eighth
+  r.seal(23000);
+  EXPECT_EQ(r.sealed_end(), 23000u);
+  EXPECT_FALSE(r.seal_due(24000));  // 1,000 more are not an eighth of the prefix
+  r.remove(3);
+  for (Value i = 24000; i < 40000; ++i) r.insert(&i);
+  EXPECT_FALSE(r.seal_due(39000));  // removed tuples are marked by id
+}
+
+TEST(RelationTest, ThreadsInsertAfterASealAndFindTheSealedTuples) {
+  Relation r("r", 2);
+  std::set<std::vector<Value>> model;
+  for (Value i = 0; i < 6000; ++i) {
+    Value t[2] = {i % 61, i};
+    r.insert(t);
+    model.insert({t[0], t[1]});
+  }
+  r.seal(r.id_end());
+  const TupleId before = r.id_end();
+  constexpr unsigned kThreads = 3;
+  std::vector<std::vector<std::vector<Value>>> work(kThreads);
+  std::mt19937 rng(9);
+  for (unsigned k = 0; k < kThreads; ++k)
+    for (int i = 0; i < 4000; ++i) {
+      std::vector<Value> t = {static_cast<Value>(rng() % 61), static_cast<Value>(rng() % 12000)};
+      work[k].push_back(t);
+      model.insert(t);
+    }
+  std::vector<Relation::IdBlock> blocks(kThreads);
+  std::vector<std::size_t> done(kThreads, 0);
+  r.open_concurrent();
+  while (true) {
+    std::vector<std::thread> threads;
+    for (unsigned k = 0; k < kThreads; ++k)
+      threads.emplace_back([&, k] {
+        for (; done[k] < work[k].size(); ++done[k])
+          if (r.insert_concurrent(work[k][done[k]].data(), blocks[k]) == Relation::Added::Full) return;
+      });
+    for (auto& t : threads) t.join();
+    bool left = false;
+    for (unsigned k = 0; k < kThreads; ++k) left |= done[k] < work[k].size();
+    if (!left) break;
+    r.grow_concurrent();
+  }
+  r.close_concurrent(blocks);
+  EXPECT_EQ(r.size(), model.size());
+  EXPECT_EQ(r.sealed_end(), before);
+  std::set<std::vector<Value>> stored;
+  for (TupleId id = 0; id < r.id_end(); ++id) {
+    auto t = tuple_of(r, id);
+    EXPECT_TRUE(stored.insert(t).second) << "tuple stored twice";
+    EXPECT_EQ(r.find(t.data()), id);
+  }
+  EXPECT_EQ(stored, model);
 }
 
 }  // namespace
