@@ -269,33 +269,49 @@ void Relation::merge_sealed(TupleId limit, std::uint32_t shift) {
 }
 
 std::vector<TupleId> Relation::group_in_place(TupleId limit, std::uint32_t shift) {
-  // An American flag sort: bucket b fills [dir[b], dir[b + 1]); next[b] is its first place not
-  // yet filled. A tuple out of place is carried to its bucket's next place, whose tuple is carried
+  // By the top 8 bits first: the places the tuples go to are then 256 runs that stay in the cache,
+  // where a pass by every bucket at once would miss it at every step (the steps depend on one
+  // another, so the misses queue). Then each part by the remaining bits, in a part that is small.
+  const std::uint32_t bits = 64 - shift, top = std::min<std::uint32_t>(bits, 8), rest = bits - top;
+  std::vector<TupleId> dir((std::size_t{1} << bits) + 1, 0);
+  std::vector<TupleId> parts((std::size_t{1} << top) + 1), next;
+  group_by_bits(0, limit, 64 - top, top, parts.data(), next);
+  for (std::size_t p = 0; p + 1 < parts.size(); ++p)
+    group_by_bits(parts[p], parts[p + 1], shift, rest, dir.data() + (p << rest), next);
+  return dir;
+}
+
+void Relation::group_by_bits(TupleId begin, TupleId end, std::uint32_t shift, std::uint32_t bits, TupleId* start,
+                             std::vector<TupleId>& next) {
+  // An American flag sort: group g fills [start[g], start[g + 1]); next[g] is its first place not
+  // yet filled. A tuple out of place is carried to its group's next place, whose tuple is carried
   // on in turn, until one belongs where the first was taken.
-  const std::size_t buckets = std::size_t{1} << (64 - shift);
-  auto bucket = [&](const Value* t) { return static_cast<std::size_t>(hash_tuple(t) >> shift); };
-  std::vector<TupleId> dir(buckets + 1, 0);
-  for (TupleId id = 0; id < limit; ++id) ++dir[bucket(tuple(id)) + 1];
-  for (std::size_t b = 0; b < buckets; ++b) dir[b + 1] += dir[b];
-  std::vector<TupleId> next(dir.begin(), dir.end() - 1);
-  for (std::size_t b = 0; b < buckets; ++b) {
-    while (next[b] < dir[b + 1]) {
-      const TupleId id = next[b];
-      std::size_t to = bucket(tuple(id));
-      if (to == b) {
-        ++next[b];
-        continue;
-      }
+  const std::size_t groups = std::size_t{1} << bits;
+  const std::uint64_t mask = groups - 1;
+  auto group = [&](const Value* t) { return static_cast<std::size_t>((hash_tuple(t) >> shift) & mask); };
+  std::fill(start, start + groups + 1, 0);
+  if (bits == 0) {
+    start[0] = begin;
+    start[1] = end;
+    return;
+  }
+  for (TupleId id = begin; id < end; ++id) ++start[group(tuple(id)) + 1];
+  start[0] = begin;
+  for (std::size_t g = 0; g < groups; ++g) start[g + 1] += start[g];
+  next.assign(start, start + groups);
+  for (std::size_t g = 0; g < groups; ++g) {
+    while (next[g] < start[g + 1]) {
+      const TupleId id = next[g];
+      std::size_t to = group(tuple(id));
       Value* carried = slot_of(id);  // its place holds what is carried, swapped on at each step
-      while (to != b) {
+      while (to != g) {
         Value* dest = slot_of(next[to]++);
         for (std::uint32_t i = 0; i < width_; ++i) std::swap(carried[i], dest[i]);
-        to = bucket(carried);
+        to = group(carried);
       }
-      ++next[b];
+      ++next[g];
     }
   }
-  return dir;
 }
 
 bool Relation::insert(const Value* values, TupleId* id_out) {

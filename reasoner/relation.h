@@ -275,6 +275,10 @@ class Relation {
   /// (returns the directory), when the prefix is the smaller part.
   void merge_sealed(TupleId limit, std::uint32_t shift);
   std::vector<TupleId> group_in_place(TupleId limit, std::uint32_t shift);
+  /// Groups the tuples [begin, end) in place by `bits` bits of their hash from `shift` up; start[g]
+  /// receives where group g begins (2^bits + 1 entries, the last `end`); `next` is scratch.
+  void group_by_bits(TupleId begin, TupleId end, std::uint32_t shift, std::uint32_t bits, TupleId* start,
+                     std::vector<TupleId>& next);
   /// Moves the tuples [lo, hi) to [lo + by, hi + by) (the ranges may overlap).
   void move_up(TupleId lo, TupleId hi, TupleId by);
   /// Writes `count` tuples stored one after another at ids from `id` on.
