@@ -540,7 +540,9 @@ TEST(RelationTest, IndexWalksAgreeWithAModelAcrossPackedAndLinkedParts) {
 // between them (as a split round does when its room runs out), while a built index waits for
 // the close. Afterwards the ids are dense, each tuple is found under its id, and the index lists
 // every tuple.
-TEST(RelationTest, ConcurrentInsertionFromThreadsLeavesDenseIdsAndFindsEveryTuple) {
+// With `sealed`, the tuples stored before are sealed first (the threads find them in the sealed
+// prefix, the index is packed again).
+void concurrent_insertion_case(bool sealed) {
   Relation r("r", 2);
   const std::uint32_t ix = r.index_for({0});
   std::set<std::vector<Value>> model;
@@ -551,6 +553,7 @@ TEST(RelationTest, ConcurrentInsertionFromThreadsLeavesDenseIdsAndFindsEveryTupl
   }
   ASSERT_NE(r.lookup(ix, std::vector<Value>{3}.data()), kNoTuple);  // built
   const TupleId before = r.id_end();
+  if (sealed) r.seal(before);
   constexpr unsigned kThreads = 4;
   std::vector<std::vector<std::vector<Value>>> work(kThreads);
   std::mt19937 rng(5);
@@ -613,7 +616,12 @@ TEST(RelationTest, ConcurrentInsertionFromThreadsLeavesDenseIdsAndFindsEveryTupl
   TupleId id;
   ASSERT_TRUE(r.insert(fresh, &id));
   EXPECT_EQ(id, before + total);
+  EXPECT_EQ(r.sealed_end(), sealed ? before : 0);
 }
+
+TEST(RelationTest, ConcurrentInsertionFromThreadsLeavesDenseIdsAndFindsEveryTuple) { concurrent_insertion_case(false); }
+
+TEST(RelationTest, ThreadsInsertAfterASealAndFindTheSealedTuples) { concurrent_insertion_case(true); }
 
 // Every stored tuple, by id.
 std::vector<std::vector<Value>> all_tuples(const Relation& r) {
@@ -722,53 +730,6 @@ TEST(RelationTest, ASealIsDueWhenTheSetCouldNotTakeAnotherRound) {
   r.remove(3);
   for (Value i = 24000; i < 40000; ++i) r.insert(&i);
   EXPECT_FALSE(r.seal_due(39000));  // removed tuples are marked by id
-}
-
-TEST(RelationTest, ThreadsInsertAfterASealAndFindTheSealedTuples) {
-  Relation r("r", 2);
-  std::set<std::vector<Value>> model;
-  for (Value i = 0; i < 6000; ++i) {
-    Value t[2] = {i % 61, i};
-    r.insert(t);
-    model.insert({t[0], t[1]});
-  }
-  r.seal(r.id_end());
-  const TupleId before = r.id_end();
-  constexpr unsigned kThreads = 3;
-  std::vector<std::vector<std::vector<Value>>> work(kThreads);
-  std::mt19937 rng(9);
-  for (unsigned k = 0; k < kThreads; ++k)
-    for (int i = 0; i < 4000; ++i) {
-      std::vector<Value> t = {static_cast<Value>(rng() % 61), static_cast<Value>(rng() % 12000)};
-      work[k].push_back(t);
-      model.insert(t);
-    }
-  std::vector<Relation::IdBlock> blocks(kThreads);
-  std::vector<std::size_t> done(kThreads, 0);
-  r.open_concurrent();
-  while (true) {
-    std::vector<std::thread> threads;
-    for (unsigned k = 0; k < kThreads; ++k)
-      threads.emplace_back([&, k] {
-        for (; done[k] < work[k].size(); ++done[k])
-          if (r.insert_concurrent(work[k][done[k]].data(), blocks[k]) == Relation::Added::Full) return;
-      });
-    for (auto& t : threads) t.join();
-    bool left = false;
-    for (unsigned k = 0; k < kThreads; ++k) left |= done[k] < work[k].size();
-    if (!left) break;
-    r.grow_concurrent();
-  }
-  r.close_concurrent(blocks);
-  EXPECT_EQ(r.size(), model.size());
-  EXPECT_EQ(r.sealed_end(), before);
-  std::set<std::vector<Value>> stored;
-  for (TupleId id = 0; id < r.id_end(); ++id) {
-    auto t = tuple_of(r, id);
-    EXPECT_TRUE(stored.insert(t).second) << "tuple stored twice";
-    EXPECT_EQ(r.find(t.data()), id);
-  }
-  EXPECT_EQ(stored, model);
 }
 
 }  // namespace
