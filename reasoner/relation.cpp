@@ -209,9 +209,10 @@ void Relation::seal(TupleId limit) {
     merge_sealed(limit, shift);
   sealed_ = limit;
   bucket_shift_ = shift;
-  give_back_freed_pages();
-  // Room for the tuples up to the next seal at once: the set is not grown again and again.
+  // Room for the tuples up to the next seal at once: the set is not grown again and again. It
+  // takes what it can of the pages just freed; the rest go back.
   reserve_set(std::max<std::size_t>(size_, sealed_ + sealed_ / kSealRatio));
+  give_back_freed_pages();
   for (auto& ix : indexes_)
     if (ix->built_) pack_index(*ix);
 }
