@@ -517,10 +517,11 @@ struct Engine::Impl {
   bool is_own(const Stratum& s, std::uint32_t r) const;
   void run_constant_rules(StratumState& st);
   void run_semi_naive(StratumState& st);
-  /// Seals relation r's ids below its end when due (Relation::seal) as far as no reader depends on them:
-  /// ids below a stratum's watermark or the change list's mark stay put. Only without heights
-  /// (they are by id).
-  void seal(std::uint32_t r);
+  /// Seals relation r's ids below its end when due (Relation::seal) as far as no reader depends on
+  /// them: ids below a stratum's watermark or the change list's mark stay put. Only without
+  /// heights (they are by id). `last` is what the round before the last added to r (0: unknown);
+  /// it receives what the last one added.
+  void seal(std::uint32_t r, TupleId& last);
   void remove_unsupported(std::size_t index, std::map<std::uint32_t, std::vector<TupleId>>& gained);
   void derive_from_lost(StratumState& st, std::map<std::uint32_t, std::vector<TupleId>>& lost);
   void recompute_stratum(std::size_t index);
@@ -934,6 +935,7 @@ void Engine::Impl::run_semi_naive(StratumState& st) {
   const std::size_t index = static_cast<std::size_t>(&st - strata.data());
   std::vector<Range> ranges;
   std::map<std::uint32_t, Range> window;
+  std::map<std::uint32_t, TupleId> added;  // per relation, what the last round added (for seal())
   while (true) {
     window.clear();
     bool news = false;
@@ -947,7 +949,7 @@ void Engine::Impl::run_semi_naive(StratumState& st) {
     // packed again here, and the first evaluation seals what the rounds so far derived (the
     // stratum's own watermarks keep the delta).
     for (std::uint32_t r : analysis.strata[index].relations) {
-      if (!st.done_once) seal(r);
+      if (!st.done_once) seal(r, added[r]);
       rels[r].data->settle_indexes();
     }
     ++stats.iterations;
@@ -1003,7 +1005,7 @@ void Engine::Impl::run_semi_naive(StratumState& st) {
   }
 }
 
-void Engine::Impl::seal(std::uint32_t r) {
+void Engine::Impl::seal(std::uint32_t r, TupleId& last) {
   if (heights) return;
   RelationState& rs = rels[r];
   TupleId limit = rs.data->id_end();
@@ -1011,7 +1013,13 @@ void Engine::Impl::seal(std::uint32_t r) {
   for (const StratumState& reader : strata)
     for (const auto* reads : {&reader.positive_reads, &reader.other_reads})
       if (auto it = reads->find(r); it != reads->end() && it->second.seen > 0) limit = std::min(limit, it->second.seen);
-  if (!rs.data->seal_due(limit)) return;
+  // The next round is expected to add what the last did, or less in proportion when rounds shrink:
+  // near the end, where they shrink fast, a set that would take the rest needs no seal.
+  const TupleId round = rs.data->id_end() - limit;
+  const std::size_t next =
+      round < last ? static_cast<std::size_t>(round) * round / last : static_cast<std::size_t>(round);
+  last = round;
+  if (!rs.data->seal_due(limit, next)) return;
   rs.data->seal(limit);
   ++stats.seals;
 }

@@ -181,15 +181,15 @@ void Relation::write_at(TupleId id, const Value* values, TupleId count) {
   }
 }
 
-bool Relation::seal_due(TupleId limit) const {
+bool Relation::seal_due(TupleId limit, std::size_t next) const {
   limit = std::min(limit, size_);
   if (limit <= sealed_ || !death_.empty() || filter_ || room_end_ != 0) return false;
-  // A seal takes the place of a growth of the set: it is due when the set could not take as many
-  // tuples again as the last round added (those from `limit` on), the tuples to seal are many
-  // against the prefix, and those that stay in the set are few against what is sealed (when rounds
-  // derive as much as is stored, the set must hold the next round's tuples anyway).
+  // A seal takes the place of a growth of the set: it is due when the set could not take the next
+  // round's tuples, the tuples to seal are many against the prefix, and those that stay in the set
+  // (from `limit` on) are few against what is sealed (when rounds derive as much as is stored, the
+  // set must hold the next round's tuples anyway).
   const TupleId added = limit - sealed_, tail = size_ - limit;
-  const bool full = (static_cast<std::size_t>(size_ - sealed_) + tail) * 4 > set_.size() * 3;
+  const bool full = (static_cast<std::size_t>(size_ - sealed_) + next) * 4 > set_.size() * 3;
   return full && added >= std::max(kMinSeal, sealed_ / kSealRatio) && tail <= limit / kSealRatio;
 }
 

@@ -191,11 +191,10 @@ class Relation {
   /// stays.
   void seal(TupleId limit);
   /// Whether a seal up to `limit` is allowed and pays, in place of a growth of the set: the set
-  /// could not take as many tuples again as there are from `limit` on (a round's worth when
-  /// `limit` is where the last round began), the tuples to seal are at least kMinSeal and
-  /// 1/kSealRatio of the prefix, and those from `limit` on at most 1/kSealRatio of the tuples
-  /// below it.
-  bool seal_due(TupleId limit) const;
+  /// could not take `next` more tuples (what the next round is expected to add), the tuples to
+  /// seal are at least kMinSeal and 1/kSealRatio of the prefix, and those from `limit` on at most
+  /// 1/kSealRatio of the tuples below it.
+  bool seal_due(TupleId limit, std::size_t next) const;
   /// One past the sealed prefix.
   TupleId sealed_end() const { return sealed_; }
   static constexpr TupleId kMinSeal = 4096;

@@ -646,9 +646,9 @@ TEST(RelationTest, SealingPermutesOnlyTheIdsBelowItsLimitAndFindsEveryTuple) {
   ASSERT_NE(r.lookup(ix, std::vector<Value>{7}.data()), kNoTuple);  // the index is built
   const TupleId n = r.id_end();
   // Too few tuples to seal, too many left after them, or room in the set: not due.
-  EXPECT_FALSE(r.seal_due(Relation::kMinSeal - 1));
-  EXPECT_FALSE(r.seal_due(15000));
-  EXPECT_FALSE(r.seal_due(18000));  // 20,000 tuples in 32,768 slots: room for 2,000 more
+  EXPECT_FALSE(r.seal_due(Relation::kMinSeal - 1, 0));
+  EXPECT_FALSE(r.seal_due(15000, 5000));
+  EXPECT_FALSE(r.seal_due(18000, 2000));  // 20,000 tuples in 32,768 slots: room for 2,000 more
   auto before = all_tuples(r);
   r.seal(18000);  // the tuples grouped in place
   EXPECT_EQ(r.sealed_end(), 18000u);
@@ -658,7 +658,7 @@ TEST(RelationTest, SealingPermutesOnlyTheIdsBelowItsLimitAndFindsEveryTuple) {
   EXPECT_NE(std::vector(after.begin(), after.begin() + 18000), std::vector(before.begin(), before.begin() + 18000));
   EXPECT_EQ(std::set(after.begin(), after.begin() + 18000), std::set(before.begin(), before.begin() + 18000));
   EXPECT_EQ(std::vector(after.begin() + 18000, after.end()), std::vector(before.begin() + 18000, before.end()));
-  EXPECT_FALSE(r.seal_due(18000 + 100));  // an eighth of the prefix is needed to seal again
+  EXPECT_FALSE(r.seal_due(18000 + 100, 30000));  // an eighth of the prefix is needed to seal again
 
   auto check = [&]() {
     ASSERT_EQ(r.size(), model.size());
@@ -710,7 +710,7 @@ TEST(RelationTest, SealingPermutesOnlyTheIdsBelowItsLimitAndFindsEveryTuple) {
   model.insert(t);
   EXPECT_EQ(r.find(t.data()), again);
   add(10000);
-  EXPECT_FALSE(r.seal_due(r.id_end()));
+  EXPECT_FALSE(r.seal_due(r.id_end(), 30000));
   r.compact();
   EXPECT_EQ(r.sealed_end(), 0u);
   check();
@@ -721,15 +721,15 @@ TEST(RelationTest, SealingPermutesOnlyTheIdsBelowItsLimitAndFindsEveryTuple) {
 TEST(RelationTest, ASealIsDueWhenTheSetCouldNotTakeAnotherRound) {
   Relation r("r", 1);
   for (Value i = 0; i < 24000; ++i) r.insert(&i);  // 32,768 slots: room for 576 more
-  EXPECT_TRUE(r.seal_due(23000));                  // a round of 1,000 would not fit
-  EXPECT_FALSE(r.seal_due(24000));                 // a round of none would
-  EXPECT_FALSE(r.seal_due(20000));                 // 4,000 left in the set: more than an eighth
+  EXPECT_TRUE(r.seal_due(23000, 1000));            // a round of 1,000 would not fit
+  EXPECT_FALSE(r.seal_due(23000, 500));            // one of 500 would
+  EXPECT_FALSE(r.seal_due(20000, 4000));           // 4,000 left in the set: more than an eighth
   r.seal(23000);
   EXPECT_EQ(r.sealed_end(), 23000u);
-  EXPECT_FALSE(r.seal_due(24000));  // 1,000 more are not an eighth of the prefix
+  EXPECT_FALSE(r.seal_due(24000, 1000000));  // 1,000 more are not an eighth of the prefix
   r.remove(3);
   for (Value i = 24000; i < 40000; ++i) r.insert(&i);
-  EXPECT_FALSE(r.seal_due(39000));  // removed tuples are marked by id
+  EXPECT_FALSE(r.seal_due(39000, 1000000));  // removed tuples are marked by id
 }
 
 }  // namespace
