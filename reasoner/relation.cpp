@@ -244,8 +244,9 @@ void Relation::merge_sealed(TupleId limit, std::uint32_t shift) {
     std::vector<TupleId>().swap(buckets_);
     for (std::size_t b = 0; b < buckets; ++b) old[b + 1] += old[b];
   }
-  // The new tuples grouped by bucket (a counting sort), copied out: fresh[b] is where bucket b's
-  // begin among them. Counted at their bucket's end, then placed from the last down.
+  // The new tuples grouped by bucket (a counting sort), copied out: fresh[b] is where the new
+  // tuples of bucket b begin among them. Counted at their bucket's end, then placed from the last
+  // down.
   std::vector<TupleId> fresh(buckets + 1, 0);
   std::vector<Value> copied(static_cast<std::size_t>(added) * width_);
   for (TupleId id = sealed_; id < limit; ++id) ++fresh[bucket(tuple(id))];
