@@ -1,10 +1,10 @@
 // Tuple storage of one relation: append-only chunks of fixed-width tuples with dense ids, a hash
 // set over whole tuples for deduplication, and hash indexes over column subsets for joins.
 //
-// A prefix of the ids can be sealed (seal()): its tuples are then ordered by their hash and found
-// through a directory of hash buckets (an id range per bucket) instead of the set, so they are
-// stored once, with no slots to spare. Only the tuples after the sealed prefix are in the set; a
-// seal merges them into the prefix, which permutes the ids below its limit.
+// A prefix of the ids can be sealed (seal()): its tuples are then grouped by hash bucket and found
+// through a directory of buckets (an id range per bucket) instead of the set, so they are stored
+// once, with no slots to spare. Only the tuples after the sealed prefix are in the set; a seal
+// merges them into the prefix, which permutes the ids below its limit.
 //
 // Ids grow in insertion order, so the tuples that one round of semi-naive evaluation added are an
 // id range: delta relations are ranges, never copies. Index chains are kept newest-first, so a
@@ -315,8 +315,8 @@ class Relation {
   std::vector<std::uint32_t> death_;  // per id: its position in removed_, or kLive; empty: none removed
   std::vector<TupleId> removed_;
   std::vector<TupleId> set_;  // open addressing over the tuples after the sealed prefix; kNoTuple = empty
-  // The sealed prefix [0, sealed_): ordered by the hash's high bits; bucket b (the hash's top
-  // 64 - bucket_shift_ bits) holds the ids [buckets_[b], buckets_[b + 1]).
+  // The sealed prefix [0, sealed_), grouped by bucket: bucket b (the hash's top 64 - bucket_shift_
+  // bits) holds the ids [buckets_[b], buckets_[b + 1]), in no order among themselves.
   TupleId sealed_ = 0;
   std::vector<TupleId> buckets_;
   std::uint32_t bucket_shift_ = 63;
