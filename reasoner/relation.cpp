@@ -222,27 +222,16 @@ void Relation::merge_sealed(TupleId limit, std::uint32_t shift) {
   const std::size_t buckets = std::size_t{1} << (64 - shift);
   auto bucket = [&](const Value* t) { return static_cast<std::size_t>(hash_tuple(t) >> shift); };
   // old[b]: where the sealed tuples of bucket b begin (one more entry at the end). With more
-  // buckets than before, each old bucket's tuples are first grouped by their new bucket, in place.
+  // buckets than before, each old bucket's tuples are first grouped by the bits it splits into.
   std::vector<TupleId> old(buckets + 1, 0);
-  if (sealed_ > 0 && shift == bucket_shift_) {
+  if (shift == bucket_shift_) {
     old.swap(buckets_);
-  } else if (sealed_ > 0) {
-    std::vector<std::pair<std::size_t, TupleId>> keys;
-    std::vector<Value> grouped;
-    for (std::size_t ob = 0; ob + 1 < buckets_.size(); ++ob) {
-      const TupleId begin = buckets_[ob], end = buckets_[ob + 1];
-      keys.clear();
-      for (TupleId id = begin; id < end; ++id) keys.emplace_back(bucket(tuple(id)), id);
-      std::sort(keys.begin(), keys.end());
-      grouped.resize(static_cast<std::size_t>(end - begin) * width_);
-      for (std::size_t k = 0; k < keys.size(); ++k) {
-        std::copy_n(tuple(keys[k].second), width_, grouped.data() + k * width_);
-        ++old[keys[k].first + 1];
-      }
-      write_at(begin, grouped.data(), end - begin);
-    }
+  } else {
+    const std::uint32_t more = bucket_shift_ - shift;
+    std::vector<TupleId> next;
+    for (std::size_t ob = 0; ob + 1 < buckets_.size(); ++ob)
+      group_by_bits(buckets_[ob], buckets_[ob + 1], shift, more, old.data() + (ob << more), next);
     std::vector<TupleId>().swap(buckets_);
-    for (std::size_t b = 0; b < buckets; ++b) old[b + 1] += old[b];
   }
   // The new tuples grouped by bucket (a counting sort), copied out: fresh[b] is where the new
   // tuples of bucket b begin among them. Counted at their bucket's end, then placed from the last
